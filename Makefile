@@ -1,0 +1,44 @@
+# cylplan: two commands for a fresh machine — `make lab` (the notebooks) and `make test` (every test).
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.cylplan-installed
+ROOT_FLAG := $(shell [ "$$(id -u)" = "0" ] && echo --allow-root)
+PORT ?= 8888
+
+.PHONY: lab test test-fast bench demo generate clean
+
+$(STAMP): pyproject.toml requirements.txt
+	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+## Open JupyterLab on the welcome notebook, on 127.0.0.1 only.
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab --ip=127.0.0.1 --port=$(PORT) $(ROOT_FLAG) notebooks/00-welcome.ipynb
+
+## Run the whole suite: library, notebooks (nbval), lessons, browser and hardware tests.
+test: $(STAMP)
+	CYLPLAN_RUNNING_AS_TEST=1 $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider tests notebooks lessons
+
+## The library tests alone, without the slow statistical ones.
+test-fast: $(STAMP)
+	$(PY) -m pytest -m "not slow" tests
+
+## Benchmarks: ratios against baselines measured in the same run.
+bench: $(STAMP)
+	-$(PY) -m pip install --quiet roboticstoolbox-python
+	$(PY) benchmarks/run.py
+
+## The paper's two experiments as HTML viewers and PNG figures.
+demo: $(STAMP)
+	$(PY) -m cylplan demo --out demo
+
+## Regenerate cylplan/_kinematics.py from the sympy derivation.
+generate: $(STAMP)
+	$(PY) -m cylplan.symbolic
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis demo

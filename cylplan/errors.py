@@ -1,0 +1,40 @@
+"""The typed errors cylplan raises; each message says what is wrong and how to fix it."""
+
+from __future__ import annotations
+
+
+class CylplanError(Exception):
+    """Base class of every error cylplan raises on purpose."""
+
+
+class SceneError(CylplanError, ValueError):
+    """A scene file or scene value is invalid.
+
+    ``field`` is the JSON path of the offending value (``obstacles[2].radius``),
+    ``value`` what was found there, and the message says the rule and the fix.
+    """
+
+    def __init__(self, field: str, value, rule: str):
+        self.field = field
+        self.value = value
+        self.rule = rule
+        super().__init__(f"{field} {rule} (got {value!r})")
+
+
+class OutOfWorkspace(CylplanError, ValueError):
+    """A point the arm cannot reach: ``point`` and the ``bound`` it breaks."""
+
+    def __init__(self, point, bound: str, detail: str, index=None):
+        self.point = point
+        self.bound = bound
+        self.index = index
+        where = "" if index is None else f" (point {index})"
+        super().__init__(f"point {tuple(round(float(c), 3) for c in point)}{where} is outside the workspace: {detail}")
+
+
+class HardwareError(CylplanError, RuntimeError):
+    """The link to a controller failed; ``last_acknowledged`` says where to resume."""
+
+    def __init__(self, message: str, last_acknowledged: int | None = None):
+        self.last_acknowledged = last_acknowledged
+        super().__init__(message)
