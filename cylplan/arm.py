@@ -103,6 +103,9 @@ class Arm:
     def fk(self, q) -> np.ndarray:
         """End-effector point P_h (…, 3) mm from joints (…, 3|4) (eq. 5)."""
         q = np.asarray(q, dtype=float)
+        if q.ndim == 1:  # one configuration: plain floats are ~10x cheaper than array maths
+            return np.array(_kinematics.phi_scalar(float(q[0]), float(q[1]), float(q[2]),
+                                                    self.d1, self.a2, self.a3, self.d4))
         return _kinematics.phi(q[..., 0], q[..., 1], q[..., 2], self.d1, self.a2, self.a3, self.d4)
 
     def transform(self, q) -> np.ndarray:
