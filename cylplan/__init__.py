@@ -7,9 +7,11 @@ Artificial Potential Fields"; the paper's errors are corrected and taught.
 import os
 
 from .arm import ASSUMED_GEOMETRY_NOTE, Arm, WorkspaceBounds
-from .errors import CylplanError, HardwareError, OutOfWorkspace, SceneError
+from .errors import CylplanError, FieldError, HardwareError, OutOfWorkspace, ParameterError, SceneError
 from .obstacles import Cylinder
+from .planner import Plan, PlannerParams, Status, StepRecord, plan
 from .scene import Scene, random_scene
+from .verify import Report, verify
 
 #: True when the notebooks run under the test suite: live parts take their short path.
 RUNNING_AS_TEST = os.environ.get("CYLPLAN_RUNNING_AS_TEST", "") not in ("", "0", "false", "False")
@@ -18,5 +20,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ASSUMED_GEOMETRY_NOTE", "Arm", "WorkspaceBounds", "CylplanError", "HardwareError",
-    "OutOfWorkspace", "SceneError", "Cylinder", "Scene", "random_scene", "RUNNING_AS_TEST",
+    "OutOfWorkspace", "SceneError", "FieldError", "ParameterError", "Cylinder", "Scene", "random_scene",
+    "Plan", "PlannerParams", "Status", "StepRecord", "plan", "Report", "verify", "RUNNING_AS_TEST",
 ]

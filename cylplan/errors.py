@@ -7,18 +7,22 @@ class CylplanError(Exception):
     """Base class of every error cylplan raises on purpose."""
 
 
-class SceneError(CylplanError, ValueError):
-    """A scene file or scene value is invalid.
-
-    ``field`` is the JSON path of the offending value (``obstacles[2].radius``),
-    ``value`` what was found there, and the message says the rule and the fix.
-    """
+class FieldError(CylplanError, ValueError):
+    """A value that breaks a rule: ``field`` names it, ``value`` is what was found, the message says the fix."""
 
     def __init__(self, field: str, value, rule: str):
         self.field = field
         self.value = value
         self.rule = rule
         super().__init__(f"{field} {rule} (got {value!r})")
+
+
+class SceneError(FieldError):
+    """A scene file or scene value is invalid; ``field`` is its JSON path, e.g. ``obstacles[2].radius``."""
+
+
+class ParameterError(FieldError):
+    """A planner parameter is invalid; ``field`` is its name in ``PlannerParams``."""
 
 
 class OutOfWorkspace(CylplanError, ValueError):

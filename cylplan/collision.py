@@ -1,0 +1,276 @@
+"""§4 Collision detections: the end effector (eq. 15–17), the arm (eq. 18–21), the cones (eq. 22–23).
+
+Symbols: P_h the end effector, P_g the goal, P_ro (or P_rO) an obstacle's
+reference point at the centre of its base, P_C the point of the line P_h P_g
+nearest to P_ro, P_o the predicted contact point, P_rh the point a3 above P_h
+where the horizontal arm ends, P_o2 frame 2's origin where it starts, F the
+arm margin (the paper's scalar in R_Ovi = R_i + F), u the q2 step of eq. (21).
+
+Each printed computation is kept as a ``*_paper`` function so the errata can be
+shown on live numbers; the planner's default mode uses the exact versions:
+
+* eq. (16)'s P_C is dimensionally wrong and its angle is the supplement; and
+  testing only P_C ∈ Ō_i misses most real hits, because P_ro sits at z = 0
+  (errata items 14, 15). ``segment_entry`` intersects the segment with the
+  cylinder exactly and returns the entry point and the outward normal there.
+* eq. (20) puts the arm at z_h, but it runs at z_rh = z_h + a3, so D_real is
+  inflated by 160–280 mm and misses every arm collision (errata item 19); it is
+  also a distance to the infinite arm line (item 20). ``body_hits`` tests the
+  finite segment P_o2→P_rh and the gripper drop P_rh→P_h.
+* eq. (22) measures the angle to the base point only and misses obstacles that
+  the motion does hit (item 17); ``ee_cone_select`` subtracts each obstacle's
+  angular radius in top view, so it never drops an obstacle the segment hits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import obstacles as obs
+from .arm import Arm
+
+# ------------------------------------------------------- end-effector (4-2)
+
+
+def foot_point_paper(p_h, p_g, p_ro) -> dict:
+    """Eq. (16) as printed, with "D" read as D_Og: D_hg, D_Og, theta, D_Cg, D_CO and P_C.
+
+    theta is taken between P_h→P_g and P_g→P_ro, as printed (the supplement of
+    the angle at P_g), and P_C = (X_g + X_h)·D_Cg/D_hg, as printed.
+    """
+    p_h, p_g, p_ro = (np.asarray(v, dtype=float) for v in (p_h, p_g, p_ro))
+    d_hg = float(np.linalg.norm(p_g - p_h))
+    d_og = float(np.linalg.norm(p_g - p_ro))
+    theta = _angle(p_g - p_h, p_ro - p_g)
+    d_cg = d_og * math.cos(theta)
+    d_co = d_og * math.sin(theta)
+    p_c = (p_g + p_h) * d_cg / d_hg
+    return {"D_hg": d_hg, "D_Og": d_og, "theta": theta, "D_Cg": d_cg, "D_CO": d_co, "P_C": p_c}
+
+
+def foot_point(p_h, p_g, p_ro) -> np.ndarray:
+    """Corrected eq. (16): P_C = X_g + (X_h − X_g)·D_Cg/D_hg, the point of segment P_h P_g nearest P_ro.
+
+    With theta measured at P_g between P_g→P_h and P_g→P_ro this is
+    h + t*(g − h), t* = (P_ro − h)·(g − h)/|g − h|^2, clamped to the segment.
+    """
+    p_h, p_g, p_ro = (np.asarray(v, dtype=float) for v in (p_h, p_g, p_ro))
+    d = p_g - p_h
+    t = float(np.clip(np.dot(p_ro - p_h, d) / np.dot(d, d), 0.0, 1.0))
+    return p_h + t * d
+
+
+def walk_to_contact_paper(p_c, p_h, inside, dt: float = 0.01) -> np.ndarray | None:
+    """Eq. (17): walk from P_C toward P_h in t-steps of 0.01 while inside Ō_i; the last inside point is P_o.
+
+    The paper prints ΔX_hc = X_g − X_C, which walks away from P_h; its own text
+    ("the line that extends between P_C & P_h") needs X_h − X_C (errata item 16).
+    ``inside`` is a function point -> bool. Returns None when P_C is not inside.
+    """
+    p_c, p_h = np.asarray(p_c, dtype=float), np.asarray(p_h, dtype=float)
+    if not inside(p_c):
+        return None
+    last_inside = p_c
+    for k in range(1, int(round(1.0 / dt)) + 1):
+        point = p_c + (p_h - p_c) * (k * dt)
+        if not inside(point):
+            return last_inside
+        last_inside = point
+    return last_inside
+
+
+def segment_entry(p_h, p_g, obstacle_array: np.ndarray, margin: float = 0.0, margin_z: float | None = None):
+    """Exact first contact of the motion P_h→P_g with each grown cylinder (replaces eq. 16–17).
+
+    Returns ``(t, p_o, normal)``: for each of the N obstacles the segment
+    parameter of entry (``inf`` where the segment misses), the entry point P_o
+    (N, 3) and the outward unit normal of the grown cylinder there (N, 3).
+    A start already inside gives t = 0 and the normal of the nearest face.
+    """
+    margin_z = margin if margin_z is None else margin_z
+    a = np.asarray(p_h, dtype=float)
+    d = np.asarray(p_g, dtype=float) - a
+    cx, cy = obstacle_array[:, 0], obstacle_array[:, 1]
+    radius = obstacle_array[:, 2] + margin
+    top = obstacle_array[:, 3] + margin_z
+    ox, oy = a[0] - cx, a[1] - cy
+    qa = d[0] * d[0] + d[1] * d[1]
+    qb = ox * d[0] + oy * d[1]
+    qc = ox * ox + oy * oy - radius * radius
+    if qa > 1e-18:
+        disc = qb * qb - qa * qc
+        root = np.sqrt(np.maximum(disc, 0.0))
+        xy_lo = np.where(disc >= 0, (-qb - root) / qa, np.inf)
+        xy_hi = np.where(disc >= 0, (-qb + root) / qa, -np.inf)
+    else:
+        xy_lo = np.where(qc <= 0, -np.inf, np.inf)
+        xy_hi = np.where(qc <= 0, np.inf, -np.inf)
+    if abs(d[2]) > 1e-12:
+        t_floor, t_top = (0.0 - a[2]) / d[2], (top - a[2]) / d[2]
+        z_lo, z_hi = np.minimum(t_floor, t_top), np.maximum(t_floor, t_top)
+    else:
+        inside_z = (a[2] >= 0.0) & (a[2] <= top)
+        z_lo = np.where(inside_z, -np.inf, np.inf)
+        z_hi = np.where(inside_z, np.inf, -np.inf)
+    t_lo = np.maximum(np.maximum(xy_lo, z_lo), 0.0)
+    t_hi = np.minimum(np.minimum(xy_hi, z_hi), 1.0)
+    hit = t_lo <= t_hi
+    t = np.where(hit, t_lo, np.inf)
+    p_o = a + np.where(hit, t_lo, 0.0)[:, None] * d
+    radial = np.stack([p_o[:, 0] - cx, p_o[:, 1] - cy, np.zeros_like(cx)], axis=-1)
+    radial_norm = np.linalg.norm(radial, axis=-1, keepdims=True)
+    radial = np.where(radial_norm > 1e-12, radial / np.maximum(radial_norm, 1e-12), [[1.0, 0.0, 0.0]])
+    up = np.broadcast_to([0.0, 0.0, 1.0], radial.shape)
+    enters_top = (z_lo >= xy_lo) & (d[2] < 0)
+    started_inside = t_lo <= 0.0
+    depth_side = radius - radial_norm[:, 0]
+    depth_top = top - p_o[:, 2]
+    use_up = np.where(started_inside, depth_top < depth_side, enters_top)
+    normal = np.where(use_up[:, None], up, radial)
+    return t, p_o, normal
+
+
+def ee_cone_select_paper(p_h, p_g, obstacle_array: np.ndarray, gamma_h: float) -> np.ndarray:
+    """Eq. (22) as printed: keep obstacle i when the angle phi_i between P_h→P_g and P_h→P_roi is ≤ gamma_h."""
+    p_h = np.asarray(p_h, dtype=float)
+    v = np.asarray(p_g, dtype=float) - p_h
+    to_ref = np.column_stack([obstacle_array[:, 0], obstacle_array[:, 1], np.zeros(len(obstacle_array))]) - p_h
+    cos_phi = to_ref @ v / (np.linalg.norm(to_ref, axis=-1) * np.linalg.norm(v) + 1e-300)
+    return np.arccos(np.clip(cos_phi, -1.0, 1.0)) <= gamma_h
+
+
+def ee_cone_select(p_h, p_g, obstacle_array: np.ndarray, gamma_h: float, margin: float = 0.0) -> np.ndarray:
+    """Corrected eq. (22): top-view angle to the axis minus the angular radius asin((R + F)/d) ≤ gamma_h.
+
+    A segment that hits a cylinder always passes this test, whatever gamma_h,
+    so the cone saves work without ever ignoring an obstacle in the way.
+    """
+    p_h = np.asarray(p_h, dtype=float)
+    v = np.asarray(p_g, dtype=float)[:2] - p_h[:2]
+    to_axis = obstacle_array[:, :2] - p_h[:2]
+    distance = np.linalg.norm(to_axis, axis=-1)
+    radius = obstacle_array[:, 2] + margin
+    speed = float(np.linalg.norm(v))
+    if speed < 1e-9:  # a vertical motion: only obstacles under or over P_h matter
+        return distance <= radius
+    cos_phi = to_axis @ v / (np.maximum(distance, 1e-12) * speed)
+    phi = np.arccos(np.clip(cos_phi, -1.0, 1.0))
+    angular_radius = np.arcsin(np.clip(radius / np.maximum(distance, 1e-12), 0.0, 1.0))
+    return (distance <= radius) | (phi - angular_radius <= gamma_h)
+
+
+def projection_t(p_h, p_g, p_ro) -> np.ndarray:
+    """Eq. (23): (P_h→P_g · P_h→P_ro)/|P_h→P_g|^2, the segment parameter of P_ro's projection.
+
+    The paper calls this |proj|, but dividing by |a|^2 gives the dimensionless
+    t; ranking obstacles by it is unaffected (errata item 18).
+    """
+    p_h = np.asarray(p_h, dtype=float)
+    v = np.asarray(p_g, dtype=float) - p_h
+    return (np.asarray(p_ro, dtype=float) - p_h) @ v / float(v @ v)
+
+
+# ---------------------------------------------------------------- arm (4-3)
+
+
+def arm_distance_paper(arm: Arm, q, obstacle_row, margin: float = 0.0, as_printed: bool = True) -> dict:
+    """Eq. (18)–(20) for one obstacle: beta, D_rO,h, D_rO,R, D_real and the Δz check point.
+
+    ``as_printed`` uses (z_h − z_rO) as the paper does; ``False`` uses the
+    arm's real height z_rh = z_h + a3 (errata item 19). ``collides`` is the
+    paper's rule: D_real ≤ R + F and (x_rO, y_rO, Δz) ∈ Ō_i.
+    """
+    p_o2, p_rh, p_h = arm.body(np.asarray(q, dtype=float))
+    x, y, radius, height = (float(v) for v in obstacle_row)
+    p_ro = np.array([x, y, 0.0])
+    beta = _angle(p_ro - p_rh, p_o2 - p_rh)  # eq. (18), (19) and the angle of eq. (20)
+    d_roh = float(np.linalg.norm(p_rh - p_ro))
+    d_ror = d_roh * math.sin(beta)
+    dz = (p_h[2] if as_printed else p_rh[2]) - p_ro[2]
+    d_real = math.sqrt(d_ror * d_ror - dz * dz) if d_ror * d_ror >= dz * dz else float("nan")
+    check_point = np.array([x, y, dz])
+    inside = bool(obs.contains(np.array([[x, y, radius, height]]), check_point)[0])
+    considered = 0.0 < beta < math.pi / 2  # the β filter under Fig. (6b)
+    collides = considered and inside and (d_real <= radius + margin)
+    return {"beta": beta, "D_rO,h": d_roh, "D_rO,R": d_ror, "D_real": d_real,
+            "check_point": check_point, "considered": considered, "collides": bool(collides)}
+
+
+def body_hits(arm: Arm, q, obstacle_array: np.ndarray, arm_margin: float, arm_margin_z: float,
+              ee_margin: float) -> np.ndarray:
+    """(…, N): does the arm body at q (…, 4) meet each grown obstacle? (corrected eq. 18–20)
+
+    The horizontal arm P_o2→P_rh is tested against R + F and H + F_z (the paper
+    has no vertical margin; F_z is an addition), the gripper drop P_rh→P_h,
+    end effector included, against R + F_ee and H + F_ee.
+    """
+    p_o2, p_rh, p_h = arm.body(q)
+    return (obs.horizontal_segment_touches(obstacle_array, p_o2, p_rh, arm_margin, arm_margin_z)
+            | obs.vertical_segment_touches(obstacle_array, p_h, arm.a3, ee_margin))
+
+
+def max_body_motion(arm: Arm, q0, q1) -> np.ndarray:
+    """Bound on how far any arm point moves along the joint-space line q0→q1 (mm).
+
+    A point at radius r turns through r·|Δq1|; the reach is largest at an end
+    because it is linear in q3; q2 and q3 add their travel.
+    """
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    reach = np.hypot(arm.a2, arm.d4 + np.maximum(q0[..., 2], q1[..., 2]))
+    return reach * np.abs(q1[..., 0] - q0[..., 0]) + np.abs(q1[..., 1] - q0[..., 1]) + np.abs(q1[..., 2] - q0[..., 2])
+
+
+def motion_hits(arm: Arm, q0, q1, obstacle_array: np.ndarray, margin: float, spacing: float = 2.0) -> bool:
+    """Does the arm body meet an obstacle grown by ``margin`` anywhere on the joint-space line q0→q1?
+
+    Samples are close enough that no body point moves more than ``spacing``
+    between them; with margin > spacing/2 a clean answer means the motion keeps
+    strictly clear of the real (ungrown) obstacles.
+    """
+    if len(obstacle_array) == 0:
+        return False
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    n = max(1, int(math.ceil(float(max_body_motion(arm, q0, q1)) / spacing)))
+    s = np.linspace(0.0, 1.0, n + 1)[:, None]
+    samples = q0 + s * (q1 - q0)
+    return bool(body_hits(arm, samples, obstacle_array, margin, margin, margin).any())
+
+
+def q2_escape(arm: Arm, q_now, q_next, obstacle_array: np.ndarray, u: float, rng: np.random.Generator,
+              margins: tuple[float, float, float]) -> tuple[float, int] | None:
+    """Corrected eq. (21): the smallest lift or drop ±i·u of q2 that clears the arm at q_now and q_next.
+
+    i runs 1, 2, … up to q2's whole range (a fixed m was too short, errata
+    item 21); at each i both signs are tried, in an order drawn from ``rng``.
+    A candidate must keep q2 inside its limits and the whole body (end
+    effector included) clear at both configurations. Because every obstacle
+    stands on the floor, the set of blocked heights is closed downward, so
+    clearing the end of a vertical move clears the whole move. Returns
+    (Δq2, i), or None when no height works.
+    """
+    q_now, q_next = np.asarray(q_now, dtype=float), np.asarray(q_next, dtype=float)
+    low, high = arm.q2_limits
+    count = int(math.ceil((high - low) / u))
+    steps = np.arange(1, count + 1)
+    signs = np.where(rng.random(count) < 0.5, 1.0, -1.0)
+    deltas = np.column_stack([signs * steps * u, -signs * steps * u]).ravel()
+    lifted_now = np.repeat(q_now[None, :], len(deltas), axis=0)
+    lifted_next = np.repeat(q_next[None, :], len(deltas), axis=0)
+    lifted_now[:, 1] += deltas
+    lifted_next[:, 1] += deltas
+    ok = (lifted_now[:, 1] >= low) & (lifted_now[:, 1] <= high) & (lifted_next[:, 1] >= low) & (lifted_next[:, 1] <= high)
+    ok &= ~body_hits(arm, lifted_now, obstacle_array, *margins).any(axis=-1)
+    ok &= ~body_hits(arm, lifted_next, obstacle_array, *margins).any(axis=-1)
+    if not ok.any():
+        return None
+    first = int(np.argmax(ok))
+    return float(deltas[first]), int(steps[first // 2])
+
+
+def _angle(u, v) -> float:
+    nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+    if nu == 0.0 or nv == 0.0:
+        return 0.0
+    return math.acos(max(-1.0, min(1.0, float(np.dot(u, v)) / (nu * nv))))

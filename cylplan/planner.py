@@ -1,0 +1,536 @@
+"""§6 The off-line path mode: one loop over the modules of §3–§5.
+
+Each step: attract toward the current target (eq. 6), find the obstacles in
+the cone (eq. 22), predict the end effector's contact with each (eq. 15–17),
+add their repel vectors (eq. 7–10), take a step (eq. 11–12), check the arm at
+the new point (eq. 18–20) and, if it would collide, lift or drop it with q2
+(eq. 21). A virtual goal (eq. 24–27) is inserted first when the straight line
+leaves the workspace, and the joint sets are solved at every point (§5-1).
+
+``mode="corrected"`` (the default) uses the corrected equations of each
+module and proves every motion clear before taking it; ``mode="paper"`` runs
+the printed pipeline with only the unavoidable fixes, to teach the errata. Its
+path may run through obstacles; such a plan ends ``Status.COLLIDED``, a status
+the corrected mode never returns.
+
+Beyond the paper: the paper claims the vector method has no local minima; it
+has (``trap-near-core``). When progress stalls, the corrected planner escapes
+through a temporary waypoint around the blocking cylinder (a ring around it,
+over its top, or random nearby points, as in Barraquand and Latombe's
+randomized path planner), reachable from the stall point in a straight,
+proven-clear line.
+
+Step-size unit (eq. 12): the paper's 0.2 and 1.2 have no unit. Read as
+centimetres (2 mm near obstacles, 12 mm elsewhere) planning is 6–10× cheaper
+than in millimetres and every motion is still proven clear, because the
+motion check samples the arm body every 2 mm whatever the step. Read as inches
+the steps jump into obstacles (errata item 13).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import time
+from dataclasses import dataclass, field, fields
+from enum import Enum
+
+import numpy as np
+
+from . import collision, vectors, virtual_goal
+from .arm import Arm
+from .errors import ParameterError
+from .joints import exact_joint_solve
+from .obstacles import contains
+from .scene import Scene
+from .units import to_radians
+
+
+class Status(str, Enum):
+    """How a plan ended."""
+
+    REACHED = "reached"                  # the path ends at the goal
+    LOCAL_MINIMUM = "local_minimum"      # progress stalled and no escape worked
+    ARM_BLOCKED = "arm_blocked"          # no q2 lift or drop clears the arm, and no escape worked
+    NO_VIRTUAL_GOAL = "no_virtual_goal"  # the line leaves W and no proper virtual goal exists
+    STEP_LIMIT = "step_limit"            # max_steps taken without reaching the goal
+    COLLIDED = "collided"                # paper mode only: its path runs through an obstacle
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Every planner parameter, with its unit. Lengths in mm, angles in radians."""
+
+    mode: str = "corrected"        #: "corrected" or "paper"
+    rho: float = 60.0              #: mm, influence distance of an obstacle (eq. 8)
+    alpha_near: float = 2.0        #: mm, step within rho of an obstacle (eq. 12's 0.2, read in cm)
+    alpha_far: float = 12.0        #: mm, step elsewhere (eq. 12's 1.2, read in cm)
+    k_rep: float = 1.0             #: gain of the corrected repel weight k_rep·(rho/D_a − 1)
+    ee_margin: float = 5.0         #: mm, F_ee: end effector and gripper drop clearance
+    arm_margin: float = 10.0       #: mm, F of R_Ovi = R_i + F (eq. 20): horizontal arm clearance
+    arm_margin_z: float = 10.0     #: mm, F_z: clearance of the arm over an obstacle's top (not in the paper)
+    q2_step: float = 5.0           #: mm, u of eq. (21)
+    cone_half_angle: float = float(to_radians(60.0))  #: rad, gamma_h of eq. (22)
+    max_steps: int = 5000          #: steps before STEP_LIMIT
+    stall_window: int = 40         #: steps without getting closer to the target that count as a stall
+    escape: bool = True            #: escape local minima through waypoints (corrected mode)
+    max_escapes: int = 40          #: escape waypoints before LOCAL_MINIMUM
+    sweep_spacing: float = 2.0     #: mm, largest body motion between two samples of a motion check
+    sweep_margin: float = 1.5      #: mm, clearance demanded at those samples (> sweep_spacing/2)
+    vg_t_step: float = 0.02        #: step of t_m along m→B (eq. 25)
+    vg_random_tries: int = 40      #: new midpoints tried by eq. (27)
+    paper_q2_tries: int = 100      #: m of eq. (21) in paper mode
+
+    def __post_init__(self):
+        if self.mode not in ("corrected", "paper"):
+            raise ParameterError("mode", self.mode, 'must be "corrected" or "paper"')
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("mode", "escape"):
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(f.name, value, "must be a finite number")
+            if value < 0 or (value == 0 and f.name not in ("k_rep", "arm_margin", "arm_margin_z", "ee_margin", "max_escapes")):
+                raise ParameterError(f.name, value, "must be > 0" if f.name not in ("k_rep",) else "must be >= 0")
+        if self.alpha_near > self.alpha_far:
+            raise ParameterError("alpha_near", self.alpha_near, f"must not exceed alpha_far ({self.alpha_far})")
+        if self.sweep_margin <= self.sweep_spacing / 2:
+            raise ParameterError("sweep_margin", self.sweep_margin,
+                                 f"must exceed sweep_spacing/2 = {self.sweep_spacing / 2} or motions could graze")
+        if self.cone_half_angle > math.pi:
+            raise ParameterError("cone_half_angle", self.cone_half_angle, "must be at most pi radians")
+
+    def replace(self, **changes) -> "PlannerParams":
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return PlannerParams(**values)
+
+    @property
+    def margins(self) -> tuple[float, float, float]:
+        """(F, F_z, F_ee), the order ``collision.body_hits`` takes them."""
+        return (self.arm_margin, self.arm_margin_z, self.ee_margin)
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One planner step, for the step explorer and for teaching."""
+
+    index: int
+    point: np.ndarray           #: P_h before the step
+    target: np.ndarray          #: P_g (or the current virtual goal / escape waypoint)
+    attract: np.ndarray         #: eq. (6) (unit vector in corrected mode)
+    repels: tuple               #: ((obstacle index, vector), …) eq. (7)/(8) or the corrected normal
+    resultant: np.ndarray       #: eq. (10)
+    alpha: float                #: eq. (12)
+    selected: tuple             #: obstacle indices inside the cone (eq. 22)
+    events: tuple = ()          #: "arm collision with obstacle 3: q2 +6u", "virtual goal set", "stall", …
+
+
+@dataclass
+class Plan:
+    """The result of ``plan``: a status, the path and its joint sets, and how it was found."""
+
+    status: Status
+    points: np.ndarray
+    joints: np.ndarray
+    virtual_goals: list = field(default_factory=list)
+    trace: list = field(default_factory=list)
+    steps: int = 0
+    seconds: float = 0.0
+    mode: str = "corrected"
+    message: str = ""
+    escapes: int = 0
+
+    @property
+    def reached(self) -> bool:
+        return self.status is Status.REACHED
+
+    @property
+    def length(self) -> float:
+        """Path length of the end effector, mm."""
+        return float(np.linalg.norm(np.diff(self.points, axis=0), axis=-1).sum()) if len(self.points) > 1 else 0.0
+
+    @property
+    def events(self) -> list[tuple[int, str]]:
+        """(step, event) for every event in the trace."""
+        return [(r.index, e) for r in self.trace for e in r.events]
+
+    def to_dict(self) -> dict:
+        """PLAN.json as in DESIGN.md."""
+        return {
+            "status": self.status.value,
+            "points": np.round(self.points, 6).tolist(),
+            "joints": np.round(self.joints, 9).tolist(),
+            "virtual_goals": [np.round(v, 6).tolist() for v in self.virtual_goals],
+            "steps": self.steps,
+            "seconds": round(self.seconds, 6),
+            "mode": self.mode,
+            "message": self.message,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Plan":
+        from .errors import FieldError
+
+        try:
+            status = Status(data["status"])
+            points = np.asarray(data["points"], dtype=float).reshape(-1, 3)
+            joints = np.asarray(data["joints"], dtype=float).reshape(-1, 4)
+        except (KeyError, TypeError, ValueError) as error:
+            raise FieldError("(plan)", type(error).__name__, f"must have status, points (N,3) and joints (N,4): {error}") from None
+        if len(points) != len(joints):
+            raise FieldError("joints", len(joints), f"must have one set per point ({len(points)} points)")
+        return cls(status=status, points=points, joints=joints,
+                   virtual_goals=[np.asarray(v, dtype=float) for v in data.get("virtual_goals", [])],
+                   steps=int(data.get("steps", 0)), seconds=float(data.get("seconds", 0.0)),
+                   mode=str(data.get("mode", "corrected")), message=str(data.get("message", "")))
+
+    def save(self, path) -> pathlib.Path:
+        path = pathlib.Path(path)
+        partial = path.with_name(path.name + ".partial")
+        partial.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
+        partial.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path) -> "Plan":
+        from .errors import FieldError
+
+        try:
+            data = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise FieldError("(plan file)", str(path), f"must be a readable PLAN.json ({error})") from None
+        if not isinstance(data, dict):
+            raise FieldError("(plan file)", str(path), "must hold a JSON object")
+        return cls.from_dict(data)
+
+
+def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: int = 0) -> Plan:
+    """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path."""
+    arm = arm or scene.arm
+    params = params or PlannerParams()
+    started = time.perf_counter()
+    run = _Run(scene, arm, params, np.random.default_rng(seed))
+    status, message = run.execute()
+    points = np.array(run.points)
+    joints = exact_joint_solve(arm, points)  # §5-1: the exact solve, not eq. (28)-(30)
+    status, message, points, joints = _guard(arm, scene, params, status, message, points, joints)
+    return Plan(status=status, points=points, joints=joints, virtual_goals=run.virtual_goals,
+                trace=run.trace, steps=run.steps, seconds=time.perf_counter() - started,
+                mode=params.mode, message=message, escapes=run.escapes)
+
+
+def _guard(arm, scene, params, status, message, points, joints):
+    """Last line of defence: check every motion of the finished path at zero margin.
+
+    The corrected mode proves each motion clear before taking it, so this never
+    trips there; if it ever did, the path is cut before the first bad motion.
+    The paper mode's path is kept whole and marked COLLIDED, to be studied.
+    """
+    obstacle_array = scene.obstacle_array
+    if len(points) < 2 or len(obstacle_array) == 0:
+        return status, message, points, joints
+    for k in range(len(joints) - 1):
+        if collision.motion_hits(arm, joints[k], joints[k + 1], obstacle_array, margin=0.0, spacing=0.5):
+            if params.mode == "paper":
+                return Status.COLLIDED, f"the paper's path runs through an obstacle at step {k}", points, joints
+            return (Status.ARM_BLOCKED, f"safety guard cut the path before motion {k}",
+                    points[: k + 1], joints[: k + 1])
+    return status, message, points, joints
+
+
+class _Run:
+    """The state of one planning run."""
+
+    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, rng: np.random.Generator):
+        self.scene, self.arm, self.params, self.rng = scene, arm, params, rng
+        self.obstacles = scene.obstacle_array
+        self.paper = params.mode == "paper"
+        self.points: list[np.ndarray] = []
+        self.q: list[np.ndarray] = []
+        self.trace: list[StepRecord] = []
+        self.virtual_goals: list[np.ndarray] = []
+        self.targets: list[tuple[np.ndarray, str]] = []
+        self.used_waypoints: list[np.ndarray] = []
+        self.steps = 0
+        self.escapes = 0
+        self.pending_events: list[str] = []
+
+    # ------------------------------------------------------------ the loop
+    def execute(self) -> tuple[Status, str]:
+        start = self.scene.start
+        self._append(start, self.arm.ik(start))
+        self.targets = [(self.scene.goal, "goal")]
+        if not self._ensure_line_in_workspace():
+            return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
+        best, since_best = self._distance_to_target(), 0
+        p = self.params
+        while self.steps < p.max_steps:
+            target, kind = self.targets[-1]
+            self.steps += 1
+            outcome = self._paper_step(target) if self.paper else self._corrected_step(target)
+            if outcome == "arrived":
+                self.targets.pop()
+                if not self.targets:
+                    return Status.REACHED, "goal reached"
+                self.pending_events.append(f"{kind} reached")
+                if not self._ensure_line_in_workspace():
+                    return Status.NO_VIRTUAL_GOAL, "no proper virtual goal toward the next target"
+                best, since_best = self._distance_to_target(), 0
+                continue
+            distance = self._distance_to_target()
+            if distance < best - 0.5 * p.alpha_near:
+                best, since_best = distance, 0
+            else:
+                since_best += 1
+            if outcome == "blocked" or since_best >= p.stall_window:
+                reason = "arm blocked" if outcome == "blocked" else "stall"
+                self.pending_events.append(reason)
+                if self.paper or not p.escape or self.escapes >= p.max_escapes or not self._escape():
+                    status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
+                    return status, f"{reason} at step {self.steps} after {self.escapes} escapes"
+                best, since_best = self._distance_to_target(), 0
+        return Status.STEP_LIMIT, f"{p.max_steps} steps taken without reaching the goal"
+
+    # ------------------------------------------------------ corrected step
+    def _corrected_step(self, target) -> str:
+        p, arm = self.params, self.arm
+        p_h, q_h = self.points[-1], self.q[-1]
+        to_target = vectors.attract(p_h, target)
+        distance = float(np.linalg.norm(to_target))
+        selected = np.flatnonzero(collision.ee_cone_select(p_h, target, self.obstacles, p.cone_half_angle, p.ee_margin))
+        t, _, normal = collision.segment_entry(p_h, target, self.obstacles[selected], p.ee_margin)
+        hit = np.isfinite(t)
+        d_a = t[hit] * distance
+        repel_vectors = vectors.repel_normal(normal[hit], d_a, p.rho, p.k_rep)
+        attract_unit = to_target / max(distance, 1e-12)
+        resultant = vectors.resultant(attract_unit, repel_vectors)
+        alpha = vectors.step_size(np.append(d_a, self._nearest_surface(p_h)), p.rho, p.alpha_near, p.alpha_far)
+        repels = tuple((int(i), v) for i, v in zip(selected[hit], repel_vectors))
+        if distance <= alpha and not hit.any():
+            candidate = np.asarray(target, dtype=float)
+        elif float(np.linalg.norm(resultant)) < 1e-9:
+            self._record(p_h, target, attract_unit, repels, resultant, alpha, selected, ["resultant vanished"])
+            return "stalled"
+        else:
+            candidate = self._push_out(self._saturate(vectors.step(p_h, resultant, alpha)))
+        self._record(p_h, target, attract_unit, repels, resultant, alpha, selected, [])
+        if candidate is None:
+            return "blocked"
+        return self._move_to(q_h, candidate, target)
+
+    def _move_to(self, q_h, candidate, target) -> str:
+        """Take the step to ``candidate``, lifting or dropping q2 first when the arm would collide (eq. 21)."""
+        p, arm = self.params, self.arm
+        q_c = self._joints(candidate)
+        final = np.array_equal(candidate, target)
+        # The target itself was validated at zero margin; the margins are for the way there.
+        hits = collision.body_hits(arm, q_c, self.obstacles, *((0.0, 0.0, 0.0) if final else p.margins))
+        if hits.any():
+            escape = collision.q2_escape(arm, q_h, q_c, self.obstacles, p.q2_step, self.rng, p.margins)
+            if escape is None:
+                return "blocked"
+            delta, i = escape
+            lifted = q_h.copy()
+            lifted[1] += delta
+            self.trace[-1] = _with_event(self.trace[-1], f"arm collision with obstacle {int(np.argmax(hits))}: "
+                                                         f"q2 {'+' if delta > 0 else '-'}{i}u")
+            self._append(arm.fk(lifted), lifted)
+            q_h = lifted
+            q_c = q_c.copy()
+            q_c[1] += delta
+            candidate = arm.fk(q_c)
+        if collision.motion_hits(arm, q_h, q_c, self.obstacles, p.sweep_margin, p.sweep_spacing):
+            return "blocked"
+        self._append(candidate, q_c)
+        return "arrived" if np.array_equal(candidate, target) else "moved"
+
+    def _saturate(self, point) -> np.ndarray:
+        """Field-pushed points can leave W anywhere; the paper never handles it: saturate the joints."""
+        q = self.arm.clip(self.arm.ik(point, check=False))
+        return self.arm.fk(q)
+
+    def _push_out(self, point) -> np.ndarray | None:
+        """Move a point that landed inside a grown obstacle onto its surface (the nearer face)."""
+        margin = self.params.ee_margin
+        for _ in range(3):
+            inside = contains(self.obstacles, point, margin)
+            if not inside.any():
+                return point
+            x, y, radius, height = self.obstacles[int(np.argmax(inside))]
+            radius, top = radius + margin + 1e-6, height + margin + 1e-6
+            offset = point[:2] - (x, y)
+            d = float(np.linalg.norm(offset))
+            point = point.copy()
+            if top - point[2] < radius - d:
+                point[2] = top
+            else:
+                point[:2] = np.array([x, y]) + (offset / d if d > 1e-12 else np.array([1.0, 0.0])) * radius
+            point = self._saturate(point)
+        return None if contains(self.obstacles, point, margin).any() else point
+
+    def _nearest_surface(self, p_h) -> float:
+        """Distance from P_h to the nearest obstacle surface (top view and height gaps combined)."""
+        if len(self.obstacles) == 0:
+            return math.inf
+        gap_xy = np.maximum(np.hypot(p_h[0] - self.obstacles[:, 0], p_h[1] - self.obstacles[:, 1]) - self.obstacles[:, 2], 0)
+        gap_z = np.maximum(p_h[2] - self.obstacles[:, 3], 0)
+        return float(np.hypot(gap_xy, gap_z).min())
+
+    # ---------------------------------------------------------- paper step
+    def _paper_step(self, target) -> str:
+        p, arm = self.params, self.arm
+        p_h = self.points[-1]
+        v = vectors.attract(p_h, target)
+        distance = float(np.linalg.norm(v))
+        selected = np.flatnonzero(collision.ee_cone_select_paper(p_h, target, self.obstacles, p.cone_half_angle))
+        detections = []
+        for i in selected:
+            row = self.obstacles[i]
+            p_c = collision.foot_point(p_h, target, (row[0], row[1], 0.0))
+            p_o = collision.walk_to_contact_paper(p_c, p_h, lambda x, row=row: bool(contains(row[None, :], x)[0]))
+            if p_o is not None:
+                detections.append((collision.projection_t(p_h, target, (row[0], row[1], 0.0)), int(i), p_o))
+        repels, d_a = (), np.array([])
+        if detections:
+            _, i, p_o = min(detections, key=lambda d: d[0])  # the closest by eq. (23)
+            d_a = np.array([vectors.contact_distance(p_h, p_o)])
+            repels = ((i, vectors.repel_paper(p_h, p_o, p.rho)),)
+        resultant = vectors.resultant(v, [r[1] for r in repels])
+        alpha = vectors.step_size(d_a, p.rho, p.alpha_near, p.alpha_far)
+        self._record(p_h, target, v, repels, resultant, alpha, selected, [])
+        if distance <= alpha:
+            candidate = np.asarray(target, dtype=float)
+        else:
+            candidate = self._saturate(vectors.step(p_h, resultant, alpha))
+        q_c = self._joints(candidate)
+        colliding = [i for i, row in enumerate(self.obstacles)
+                     if collision.arm_distance_paper(arm, q_c, row, p.arm_margin, as_printed=True)["collides"]]
+        if colliding:
+            q_c = self._paper_q2_step(q_c)
+            self.trace[-1] = _with_event(self.trace[-1], f"arm collision with obstacle {colliding[0]} (as printed)")
+            candidate = arm.fk(q_c)
+        self._append(candidate, q_c)
+        return "arrived" if np.array_equal(candidate, target) else "moved"
+
+    def _paper_q2_step(self, q_c):
+        """Eq. (21) as printed: q2 ± i·u for i = 1 … m until the printed arm test is quiet."""
+        p = self.params
+        for i in range(1, p.paper_q2_tries + 1):
+            for sign in self.rng.permutation([1.0, -1.0]):
+                trial = q_c.copy()
+                trial[1] += sign * i * p.q2_step
+                trial = self.arm.clip(trial)
+                if not any(collision.arm_distance_paper(self.arm, trial, row, p.arm_margin)["collides"]
+                           for row in self.obstacles):
+                    return trial
+        return q_c
+
+    # ---------------------------------------------------- virtual goals
+    def _ensure_line_in_workspace(self) -> bool:
+        """Insert a virtual goal when the line to the current target leaves W (§4-4)."""
+        p_h = self.points[-1]
+        target, _ = self.targets[-1]
+        leaves = (virtual_goal.leaves_workspace_paper(self.arm, p_h, target) if self.paper
+                  else not virtual_goal.segment_in_workspace(self.arm, p_h, target))
+        if not leaves:
+            return True
+        v_g = virtual_goal.find_virtual_goal(self.arm, self.obstacles, p_h, target, self.rng, self.params.margins,
+                                             paper=self.paper, t_step=self.params.vg_t_step,
+                                             random_tries=self.params.vg_random_tries)
+        if v_g is None:
+            return False
+        self.targets.append((v_g, "virtual goal"))
+        self.virtual_goals.append(v_g)
+        self.pending_events.append("virtual goal set")
+        return True
+
+    # ------------------------------------------------------------- escape
+    def _escape(self) -> bool:
+        """Pick a waypoint around the blocker, over it, or at random nearby, reachable in a clear straight line."""
+        p_h = self.points[-1]
+        if self.targets[-1][1] == "escape waypoint":
+            self.targets.pop()  # a waypoint that led into another stall is dropped
+        goal = self.targets[-1][0]
+        candidates = self._escape_candidates(p_h, goal)
+        if len(candidates) == 0:
+            return False
+        order = np.argsort(np.linalg.norm(candidates - goal, axis=-1) + 0.25 * np.linalg.norm(candidates - p_h, axis=-1))
+        for k in order:
+            c = candidates[k]
+            if self._straight_line_clear(p_h, c):
+                self.escapes += 1
+                self.used_waypoints.append(c)
+                self.targets.append((c, "escape waypoint"))
+                self.pending_events.append(f"escape waypoint {self.escapes} set")
+                return True
+        return False
+
+    def _escape_candidates(self, p_h, goal) -> np.ndarray:
+        p, arm = self.params, self.arm
+        b = arm.workspace_bounds()
+        groups = []
+        if len(self.obstacles):
+            gap = np.hypot(p_h[0] - self.obstacles[:, 0], p_h[1] - self.obstacles[:, 1]) - self.obstacles[:, 2]
+            for i in np.argsort(gap)[:2]:
+                x, y, radius, height = self.obstacles[i]
+                angles = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+                over = height + max(p.ee_margin, p.arm_margin_z - arm.a3) + 10.0
+                heights = {float(p_h[2]), float(goal[2])}
+                if over <= b.z_max:
+                    heights.add(float(over))
+                for ring in (radius + p.ee_margin + 0.5 * p.rho, radius + p.ee_margin + 1.5 * p.rho):
+                    for z in heights:
+                        groups.append(np.column_stack([x + ring * np.cos(angles), y + ring * np.sin(angles),
+                                                       np.full(angles.shape, z)]))
+                if over <= b.z_max:
+                    groups.append(np.array([[p_h[0], p_h[1], over]]))
+        groups.append(p_h + self.rng.uniform(-250, 250, size=(48, 3)) * np.array([1.0, 1.0, 0.5]))
+        candidates = np.concatenate(groups)
+        keep = arm.in_workspace(candidates)
+        if len(self.obstacles):
+            keep &= ~collision.body_hits(arm, arm.ik(candidates, check=False), self.obstacles, *p.margins).any(axis=-1)
+        keep &= np.linalg.norm(candidates - p_h, axis=-1) > 2 * p.alpha_far
+        for used in self.used_waypoints:
+            keep &= np.linalg.norm(candidates - used, axis=-1) > 20.0
+        return candidates[keep]
+
+    def _straight_line_clear(self, a, b) -> bool:
+        """Can the end effector move from a to b in a straight line, inside W, with the arm clear all along?"""
+        p = self.params
+        if not virtual_goal.segment_in_workspace(self.arm, a, b):
+            return False
+        if len(self.obstacles) == 0:
+            return True
+        t, _, _ = collision.segment_entry(a, b, self.obstacles, p.ee_margin)
+        if np.isfinite(t).any():
+            return False
+        n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / p.sweep_spacing)) + 1)
+        samples = virtual_goal.line_points(a, b, np.linspace(0, 1, n))
+        return not collision.body_hits(self.arm, self.arm.ik(samples, check=False), self.obstacles, *p.margins).any()
+
+    # ------------------------------------------------------------ helpers
+    def _joints(self, point) -> np.ndarray:
+        q = np.zeros(4)
+        q[:3] = self.arm.clip(self.arm.ik(point, check=False))
+        return q
+
+    def _append(self, point, q) -> None:
+        self.points.append(np.asarray(point, dtype=float))
+        q = np.asarray(q, dtype=float)
+        self.q.append(q if q.shape == (4,) else np.append(q, 0.0))
+
+    def _distance_to_target(self) -> float:
+        return float(np.linalg.norm(self.targets[-1][0] - self.points[-1]))
+
+    def _record(self, p_h, target, attract, repels, resultant, alpha, selected, events) -> None:
+        events = self.pending_events + list(events)
+        self.pending_events = []
+        self.trace.append(StepRecord(self.steps, p_h, np.asarray(target, dtype=float), attract, repels, resultant,
+                                     float(alpha), tuple(int(i) for i in selected), tuple(events)))
+
+
+def _with_event(record: StepRecord, event: str) -> StepRecord:
+    return StepRecord(record.index, record.point, record.target, record.attract, record.repels, record.resultant,
+                      record.alpha, record.selected, record.events + (event,))

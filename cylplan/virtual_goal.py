@@ -1,0 +1,150 @@
+"""§4-4 The virtual goal point (eq. 24–27).
+
+When part of the straight line P_h→P_g leaves the workspace W (for this arm:
+it passes through the unreachable core around the column), the planner first
+heads for a virtual goal V_g from which both P_h and P_g are reachable in
+straight lines inside W.
+
+The paper's search: m = the midpoint (eq. 24); walk from m toward a point B on
+the outer boundary (eq. 25) until V_g is "proper" (eq. 26); failing that, move
+m (eq. 27). What is printed, and what is done instead:
+
+* the line test checks only r(t) < r_ib at t-steps of 0.1 (errata item 22):
+  ``segment_in_workspace`` uses the exact closest approach to the axis plus a
+  dense membership test that includes the sector and the height band;
+* B is not specified (item 23): the corrected search tries the radial
+  direction through m, both top-view perpendiculars and the sector bisector;
+* eq. (26) must also ask that V_g be in W and the arm body at V_g be clear
+  (item 24);
+* eq. (27), m = (X_h + X_g)·n_d, only rescales the midpoint along the same ray
+  from the base, so the same search line comes back (item 25); the corrected
+  search uses m = X_h + n_d·(X_g − X_h).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import obstacles as obs
+from .arm import Arm
+from .collision import body_hits
+
+
+def midpoint(p_h, p_g) -> np.ndarray:
+    """m = (X_h + X_g)/2 (eq. 24)."""
+    return 0.5 * (np.asarray(p_h, dtype=float) + np.asarray(p_g, dtype=float))
+
+
+def moved_midpoint_paper(p_h, p_g, n_d: float) -> np.ndarray:
+    """Eq. (27) as printed: m = (X_h + X_g)·n_d, a point on the ray from the base through the midpoint."""
+    return (np.asarray(p_h, dtype=float) + np.asarray(p_g, dtype=float)) * n_d
+
+
+def moved_midpoint(p_h, p_g, n_d: float) -> np.ndarray:
+    """Corrected eq. (27): m = X_h + n_d·(X_g − X_h), a point elsewhere on the segment, 0 < n_d < 1."""
+    p_h = np.asarray(p_h, dtype=float)
+    return p_h + n_d * (np.asarray(p_g, dtype=float) - p_h)
+
+
+def line_points(p_a, p_b, t) -> np.ndarray:
+    """[X] = [X_a] + [ΔX]·t (eq. 15 and 25): points of the line a→b at parameters t."""
+    p_a = np.asarray(p_a, dtype=float)
+    return p_a + np.asarray(t, dtype=float)[..., None] * (np.asarray(p_b, dtype=float) - p_a)
+
+
+def leaves_workspace_paper(arm: Arm, p_h, p_g) -> bool:
+    """The paper's test: r(t) = sqrt(x(t)^2 + y(t)^2) < r_ib at some t = 0, 0.1, …, 1."""
+    points = line_points(p_h, p_g, np.linspace(0.0, 1.0, 11))
+    return bool(np.any(np.hypot(points[:, 0], points[:, 1]) < arm.workspace_bounds().r_inner))
+
+
+def segment_in_workspace(arm: Arm, p_a, p_b, spacing: float = 2.0) -> bool:
+    """Is every point of the segment a→b inside W? Exact closest approach to the axis, then dense samples."""
+    p_a, p_b = np.asarray(p_a, dtype=float), np.asarray(p_b, dtype=float)
+    b = arm.workspace_bounds()
+    d = p_b[:2] - p_a[:2]
+    length_sq = float(d @ d)
+    t_star = 0.0 if length_sq == 0.0 else float(np.clip(-(p_a[:2] @ d) / length_sq, 0.0, 1.0))
+    if math.hypot(*(p_a[:2] + t_star * d)) < b.r_inner - 1e-6:
+        return False
+    n = max(2, int(math.ceil(float(np.linalg.norm(p_b - p_a)) / spacing)) + 1)
+    return bool(arm.in_workspace(line_points(p_a, p_b, np.linspace(0.0, 1.0, n))).all())
+
+
+def is_proper_paper(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, v_g) -> bool:
+    """Eq. (26) as printed: both lines pass the r_ib test and V_g is outside every obstacle."""
+    outside = not obs.contains(obstacle_array, v_g).any() if len(obstacle_array) else True
+    return outside and not leaves_workspace_paper(arm, p_h, v_g) and not leaves_workspace_paper(arm, v_g, p_g)
+
+
+def is_proper(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, v_g, margins: tuple[float, float, float]) -> bool:
+    """Corrected eq. (26): V_g in W, the arm body at V_g clear, and both lines P_h→V_g, V_g→P_g inside W."""
+    if not arm.in_workspace(v_g):
+        return False
+    if len(obstacle_array) and body_hits(arm, arm.ik(v_g), obstacle_array, *margins).any():
+        return False
+    return segment_in_workspace(arm, p_h, v_g) and segment_in_workspace(arm, v_g, p_g)
+
+
+def boundary_point(arm: Arm, m, direction) -> np.ndarray | None:
+    """B: where the top-view ray from m along ``direction`` meets the outer workspace circle (same z as m)."""
+    m = np.asarray(m, dtype=float)
+    d = np.asarray(direction, dtype=float)[:2]
+    norm = float(np.linalg.norm(d))
+    if norm < 1e-12:
+        return None
+    d = d / norm
+    r_out = arm.workspace_bounds().r_outer
+    b_coef = float(m[:2] @ d)
+    c_coef = float(m[:2] @ m[:2]) - r_out * r_out
+    disc = b_coef * b_coef - c_coef
+    if disc < 0:
+        return None
+    s = -b_coef + math.sqrt(disc)
+    if s <= 0:
+        return None
+    return np.array([m[0] + s * d[0], m[1] + s * d[1], m[2]])
+
+
+def search_directions(arm: Arm, m, p_h, p_g, paper: bool) -> list[np.ndarray]:
+    """Directions from m toward B: radial only (paper); also ±perpendiculars and the sector bisector (corrected)."""
+    m = np.asarray(m, dtype=float)
+    radial = np.array([m[0], m[1], 0.0])
+    if float(np.linalg.norm(radial[:2])) < 1e-9:
+        radial = np.array([1.0, 0.0, 0.0])
+    if paper:
+        return [radial]
+    along = np.asarray(p_g, dtype=float) - np.asarray(p_h, dtype=float)
+    perpendicular = np.array([-along[1], along[0], 0.0])
+    q1_middle = 0.5 * sum(arm.q1_limits)
+    bisector = arm.fk([q1_middle, 0.0, 0.5 * sum(arm.q3_limits)])
+    return [radial, perpendicular, -perpendicular, np.array([bisector[0], bisector[1], 0.0])]
+
+
+def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: np.random.Generator,
+                      margins: tuple[float, float, float], paper: bool = False, t_step: float = 0.02,
+                      random_tries: int = 40) -> np.ndarray | None:
+    """Search for V_g (eq. 24–27): walk m→B in t_m steps; failing that, move m at random.
+
+    Returns the first proper V_g, or None when none is found after
+    ``random_tries`` new midpoints (then the plan ends NO_VIRTUAL_GOAL).
+    """
+    t_values = np.arange(t_step, 1.0 + 1e-9, t_step)
+    for attempt in range(random_tries + 1):
+        if attempt == 0:
+            m = midpoint(p_h, p_g)
+        else:
+            n_d = float(rng.uniform(0.05, 0.95))
+            m = moved_midpoint_paper(p_h, p_g, n_d) if paper else moved_midpoint(p_h, p_g, n_d)
+        for direction in search_directions(arm, m, p_h, p_g, paper):
+            b = boundary_point(arm, m, direction)
+            if b is None:
+                continue
+            for v_g in line_points(m, b, t_values):
+                proper = (is_proper_paper(arm, obstacle_array, p_h, p_g, v_g) if paper
+                          else is_proper(arm, obstacle_array, p_h, p_g, v_g, margins))
+                if proper:
+                    return v_g
+    return None
