@@ -222,20 +222,41 @@ def max_body_motion(arm: Arm, q0, q1) -> np.ndarray:
     return reach * np.abs(q1[..., 0] - q0[..., 0]) + np.abs(q1[..., 1] - q0[..., 1]) + np.abs(q1[..., 2] - q0[..., 2])
 
 
-def motion_hits(arm: Arm, q0, q1, obstacle_array: np.ndarray, margin: float, spacing: float = 2.0) -> bool:
-    """Does the arm body meet an obstacle grown by ``margin`` anywhere on the joint-space line q0→q1?
+def motion_samples(arm: Arm, joints, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Joint-space samples along the motions joints[k]→joints[k+1], no body point moving more than ``spacing``.
+
+    Returns the samples (M, 4) and, for each, the index k of the motion it belongs to.
+    """
+    joints = np.asarray(joints, dtype=float)
+    a, b = joints[:-1], joints[1:]
+    counts = np.maximum(1, np.ceil(max_body_motion(arm, a, b) / spacing).astype(int))
+    motion = np.repeat(np.arange(len(a)), counts)
+    start = np.repeat(np.cumsum(counts) - counts, counts)
+    fraction = (np.arange(int(counts.sum())) - start) / np.repeat(counts, counts)
+    samples = a[motion] + fraction[:, None] * (b[motion] - a[motion])
+    return np.vstack([samples, joints[-1:]]), np.append(motion, len(a) - 1)
+
+
+def first_motion_hit(arm: Arm, joints, obstacle_array: np.ndarray, margin: float, spacing: float = 2.0) -> int | None:
+    """Index k of the first motion joints[k]→joints[k+1] whose body meets an obstacle grown by ``margin``, or None.
 
     Samples are close enough that no body point moves more than ``spacing``
-    between them; with margin > spacing/2 a clean answer means the motion keeps
+    between them; with margin > spacing/2 a clean answer means the motions keep
     strictly clear of the real (ungrown) obstacles.
     """
-    if len(obstacle_array) == 0:
-        return False
-    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
-    n = max(1, int(math.ceil(float(max_body_motion(arm, q0, q1)) / spacing)))
-    s = np.linspace(0.0, 1.0, n + 1)[:, None]
-    samples = q0 + s * (q1 - q0)
-    return bool(body_hits(arm, samples, obstacle_array, margin, margin, margin).any())
+    joints = np.asarray(joints, dtype=float)
+    if len(obstacle_array) == 0 or len(joints) == 0:
+        return None
+    if len(joints) == 1:
+        return 0 if body_hits(arm, joints, obstacle_array, margin, margin, margin).any() else None
+    samples, motion = motion_samples(arm, joints, spacing)
+    hits = body_hits(arm, samples, obstacle_array, margin, margin, margin).any(axis=-1)
+    return int(motion[np.argmax(hits)]) if hits.any() else None
+
+
+def motion_hits(arm: Arm, q0, q1, obstacle_array: np.ndarray, margin: float, spacing: float = 2.0) -> bool:
+    """Does the arm body meet an obstacle grown by ``margin`` anywhere on the joint-space line q0→q1?"""
+    return first_motion_hit(arm, np.stack([q0, q1]), obstacle_array, margin, spacing) is not None
 
 
 def q2_escape(arm: Arm, q_now, q_next, obstacle_array: np.ndarray, u: float, rng: np.random.Generator,

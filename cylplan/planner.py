@@ -231,13 +231,12 @@ def _guard(arm, scene, params, status, message, points, joints):
     obstacle_array = scene.obstacle_array
     if len(points) < 2 or len(obstacle_array) == 0:
         return status, message, points, joints
-    for k in range(len(joints) - 1):
-        if collision.motion_hits(arm, joints[k], joints[k + 1], obstacle_array, margin=0.0, spacing=0.5):
-            if params.mode == "paper":
-                return Status.COLLIDED, f"the paper's path runs through an obstacle at step {k}", points, joints
-            return (Status.ARM_BLOCKED, f"safety guard cut the path before motion {k}",
-                    points[: k + 1], joints[: k + 1])
-    return status, message, points, joints
+    k = collision.first_motion_hit(arm, joints, obstacle_array, margin=0.0, spacing=0.5)
+    if k is None:
+        return status, message, points, joints
+    if params.mode == "paper":
+        return Status.COLLIDED, f"the paper's path runs through an obstacle at step {k}", points, joints
+    return Status.ARM_BLOCKED, f"safety guard cut the path before motion {k}", points[: k + 1], joints[: k + 1]
 
 
 class _Run:

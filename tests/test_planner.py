@@ -1,0 +1,150 @@
+"""§6 the off-line path mode: example scenes, paper mode, statuses, determinism, random scenes."""
+
+import collections
+
+import numpy as np
+import pytest
+
+import cylplan
+from cylplan import Status
+
+
+@pytest.fixture(scope="module")
+def plans():
+    out = {}
+    for name in cylplan.Scene.examples():
+        scene = cylplan.Scene.example(name)
+        out[name] = (scene, cylplan.plan(scene, seed=0))
+    return out
+
+
+def test_paper_six_obstacles_reaches_without_virtual_goal_and_verifies(plans):
+    scene, result = plans["paper-six-obstacles"]
+    assert result.status is Status.REACHED
+    assert result.virtual_goals == []
+    np.testing.assert_array_equal(result.points[0], scene.start)
+    np.testing.assert_array_equal(result.points[-1], scene.goal)
+    assert cylplan.verify(result, scene).ok
+
+
+def test_paper_virtual_goal_reaches_through_exactly_one_virtual_goal(plans):
+    scene, result = plans["paper-virtual-goal"]
+    assert result.status is Status.REACHED
+    assert len(result.virtual_goals) == 1
+    assert any("virtual goal set" in e for _, e in result.events)
+    assert cylplan.verify(result, scene).ok
+
+
+def test_trap_near_core_ends_reached_and_clean(plans):
+    scene, result = plans["trap-near-core"]
+    assert result.status is Status.REACHED and result.escapes >= 1
+    assert cylplan.verify(result, scene).ok
+
+
+def test_trap_near_core_stalls_a_plain_field():
+    scene = cylplan.Scene.example("trap-near-core")
+    result = cylplan.plan(scene, params=cylplan.PlannerParams(escape=False))
+    assert result.status is Status.LOCAL_MINIMUM
+    assert cylplan.verify(result, scene).ok  # what it did walk is still clean
+
+
+def test_paper_mode_collides_where_the_corrected_mode_is_clean(plans):
+    scene, corrected = plans["paper-six-obstacles"]
+    paper = cylplan.plan(scene, params=cylplan.PlannerParams(mode="paper"))
+    report = cylplan.verify(paper, scene)
+    assert report.collision and report.first_collision is not None
+    assert paper.status is Status.COLLIDED
+    assert cylplan.verify(corrected, scene).ok
+
+
+def test_joints_are_the_exact_solve(plans):
+    scene, result = plans["paper-six-obstacles"]
+    np.testing.assert_allclose(scene.arm.fk(result.joints), result.points, atol=1e-9)
+    assert scene.arm.within_limits(result.joints).all()
+
+
+def test_same_seed_same_path_bit_for_bit():
+    scene = cylplan.Scene.example("trap-near-core")
+    a, b = cylplan.plan(scene, seed=5), cylplan.plan(scene, seed=5)
+    assert a.points.tobytes() == b.points.tobytes() and a.joints.tobytes() == b.joints.tobytes()
+
+
+def test_trace_has_one_record_per_step_with_vectors(plans):
+    scene, result = plans["paper-six-obstacles"]
+    assert len(result.trace) == result.steps
+    record = next(r for r in result.trace if r.repels)
+    assert record.attract.shape == (3,) and record.resultant.shape == (3,)
+    i, v = record.repels[0]
+    assert 0 <= i < len(scene.obstacles) and v.shape == (3,)
+    assert record.alpha in (2.0, 12.0)
+
+
+def test_arm_collisions_are_avoided_with_q2_and_logged():
+    # A tall, thin obstacle between the column and the path: the arm must rise over it.
+    scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-200, 0, 25, 420)], start=(-450, 250, 300), goal=(-450, -250, 300))
+    result = cylplan.plan(scene)
+    assert result.status is Status.REACHED
+    assert any("arm collision with obstacle 0: q2 +" in e for _, e in result.events)
+    assert result.joints[:, 1].max() + scene.arm.d1 > 420  # the arm went over the top
+    assert cylplan.verify(result, scene).ok
+
+
+def test_step_limit_status():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    result = cylplan.plan(scene, params=cylplan.PlannerParams(max_steps=5))
+    assert result.status is Status.STEP_LIMIT and result.steps == 5
+    assert cylplan.verify(result, scene).ok
+
+
+def test_no_virtual_goal_status():
+    # A thin annulus (q3 travels 5 mm): no point sees both ends, 90 degrees apart, in straight lines inside W.
+    arm = cylplan.Arm(q3_limits=(0.0, 5.0))
+    start = arm.fk([0.2, 100, 2.5])
+    goal = arm.fk([1.8, 100, 2.5])
+    scene = cylplan.Scene(obstacles=[], start=start, goal=goal, arm=arm)
+    result = cylplan.plan(scene, params=cylplan.PlannerParams(vg_random_tries=3))
+    assert result.status is Status.NO_VIRTUAL_GOAL
+
+
+def test_arm_blocked_status():
+    # A wall taller than the arm can rise, right across the way, with no room around it.
+    scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-330, 0, 40, 700)], start=(-450, 150, 300), goal=(-450, -150, 300))
+    result = cylplan.plan(scene, params=cylplan.PlannerParams(escape=False))
+    assert result.status in (Status.ARM_BLOCKED, Status.LOCAL_MINIMUM)
+    assert cylplan.verify(result, scene).ok
+
+
+@pytest.mark.parametrize("field, value", [("rho", -1.0), ("alpha_far", float("nan")), ("mode", "fast"),
+                                          ("sweep_margin", 0.5), ("alpha_near", 50.0)])
+def test_bad_params_name_the_field(field, value):
+    with pytest.raises(cylplan.ParameterError) as info:
+        cylplan.PlannerParams(**{field: value})
+    assert info.value.field == field and str(info.value).startswith(field)
+
+
+def test_plan_json_round_trip(tmp_path, plans):
+    _, result = plans["paper-virtual-goal"]
+    path = result.save(tmp_path / "plan.json")
+    again = cylplan.Plan.load(path)
+    assert again.status is result.status
+    np.testing.assert_allclose(again.points, result.points, atol=1e-6)
+    np.testing.assert_allclose(again.joints, result.joints, atol=1e-8)
+    assert len(again.virtual_goals) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("hard", [False, True])
+def test_300_random_scenes(hard):
+    counts = collections.Counter()
+    for seed in range(300):
+        scene = cylplan.random_scene(seed, hard=hard)
+        result = cylplan.plan(scene, seed=seed)
+        counts[result.status] += 1
+        assert isinstance(result.status, Status)
+        if result.reached:
+            report = cylplan.verify(result, scene)
+            assert report.ok, (seed, report.summary())
+        else:
+            assert result.message
+            assert result.status is not Status.COLLIDED
+    assert counts[Status.REACHED] >= (297 if hard else 290), counts
