@@ -158,6 +158,21 @@ class Arm:
             out = self.clip(out)  # boundary points within tolerance land exactly on the limit
         return out
 
+    def ik_one(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """``ik(check=False)`` for one point, in plain floats (the planner's inner loop)."""
+        reach = math.sqrt(max(x * x + y * y - self.a2 * self.a2, 0.0))
+        q1 = self._wrap_q1(math.atan2(self.a2 * y - reach * x, self.a2 * x + reach * y))
+        return q1, z + self.a3 - self.d1, reach - self.d4
+
+    def clip_one(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
+        """``clip`` for one configuration, in plain floats."""
+        (l1, h1), (l2, h2), (l3, h3) = self.q1_limits, self.q2_limits, self.q3_limits
+        return min(max(q1, l1), h1), min(max(q2, l2), h2), min(max(q3, l3), h3)
+
+    def fk_one(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
+        """``fk`` for one configuration, in plain floats (eq. 5)."""
+        return _kinematics.phi_scalar(q1, q2, q3, self.d1, self.a2, self.a3, self.d4)
+
     def _wrap_q1(self, q1):
         """Wrap angles into the turn centred on q1's limit range."""
         middle = 0.5 * (self.q1_limits[0] + self.q1_limits[1])

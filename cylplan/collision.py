@@ -295,3 +295,104 @@ def _angle(u, v) -> float:
     if nu == 0.0 or nv == 0.0:
         return 0.0
     return math.acos(max(-1.0, min(1.0, float(np.dot(u, v)) / (nu * nv))))
+
+
+# ------------------------------------------------- scalar twins, for the inner loop
+# The planner takes one small step at a time among a handful of obstacles, where
+# numpy's per-call overhead dwarfs the arithmetic. These plain-float twins of the
+# functions above are property-tested against them (tests/test_collision.py).
+
+
+def entry_one(a, d, row, margin: float, margin_z: float):
+    """Scalar ``segment_entry`` for one obstacle: (t, normal) of the first contact of a + t·d, or None."""
+    x, y, radius, height = row
+    radius += margin
+    top = height + margin_z
+    ox, oy = a[0] - x, a[1] - y
+    qa = d[0] * d[0] + d[1] * d[1]
+    qb = ox * d[0] + oy * d[1]
+    qc = ox * ox + oy * oy - radius * radius
+    if qa > 1e-18:
+        disc = qb * qb - qa * qc
+        if disc < 0:
+            return None
+        root = math.sqrt(disc)
+        xy_lo, xy_hi = (-qb - root) / qa, (-qb + root) / qa
+    elif qc <= 0:
+        xy_lo, xy_hi = -math.inf, math.inf
+    else:
+        return None
+    if abs(d[2]) > 1e-12:
+        t_floor, t_top = -a[2] / d[2], (top - a[2]) / d[2]
+        z_lo, z_hi = min(t_floor, t_top), max(t_floor, t_top)
+    elif 0.0 <= a[2] <= top:
+        z_lo, z_hi = -math.inf, math.inf
+    else:
+        return None
+    t_lo = max(xy_lo, z_lo, 0.0)
+    if t_lo > min(xy_hi, z_hi, 1.0):
+        return None
+    px, py, pz = a[0] + t_lo * d[0], a[1] + t_lo * d[1], a[2] + t_lo * d[2]
+    rx, ry = px - x, py - y
+    rn = math.hypot(rx, ry)
+    if t_lo <= 0.0:
+        use_up = (top - pz) < (radius - rn)
+    else:
+        use_up = z_lo >= xy_lo and d[2] < 0
+    if use_up:
+        return t_lo, (0.0, 0.0, 1.0)
+    return t_lo, ((rx / rn, ry / rn, 0.0) if rn > 1e-12 else (1.0, 0.0, 0.0))
+
+
+def cone_one(a, d, row, gamma_h: float, margin: float) -> bool:
+    """Scalar ``ee_cone_select`` for one obstacle."""
+    x, y, radius, _ = row
+    radius += margin
+    tx, ty = x - a[0], y - a[1]
+    distance = math.hypot(tx, ty)
+    if distance <= radius:
+        return True
+    speed = math.hypot(d[0], d[1])
+    if speed < 1e-9:
+        return False
+    cos_phi = max(-1.0, min(1.0, (tx * d[0] + ty * d[1]) / (distance * speed)))
+    return math.acos(cos_phi) - math.asin(radius / distance) <= gamma_h
+
+
+def body_one(arm: Arm, q1: float, q2: float, q3: float):
+    """Scalar ``Arm.body``: (carriage x, y, hand x, y, hand z, arm z)."""
+    c, s = math.cos(q1), math.sin(q1)
+    reach = arm.d4 + q3
+    arm_z = arm.d1 + q2
+    return arm.a2 * c, arm.a2 * s, arm.a2 * c - reach * s, arm.a2 * s + reach * c, arm_z - arm.a3, arm_z
+
+
+def _segment_gap_sq(cx, cy, ax, ay, bx, by) -> float:
+    ex, ey = bx - ax, by - ay
+    length_sq = ex * ex + ey * ey
+    t = 0.0 if length_sq == 0 else max(0.0, min(1.0, ((cx - ax) * ex + (cy - ay) * ey) / length_sq))
+    dx, dy = ax + t * ex - cx, ay + t * ey - cy
+    return dx * dx + dy * dy
+
+
+def body_hits_one(body, row, arm_margin: float, arm_margin_z: float, ee_margin: float) -> bool:
+    """Scalar ``body_hits`` for one obstacle, from ``body_one``'s tuple."""
+    carriage_x, carriage_y, hand_x, hand_y, hand_z, arm_z = body
+    x, y, radius, height = row
+    r_arm = radius + arm_margin
+    if 0.0 <= arm_z <= height + arm_margin_z and _segment_gap_sq(x, y, carriage_x, carriage_y, hand_x, hand_y) <= r_arm * r_arm:
+        return True
+    r_ee = radius + ee_margin
+    dx, dy = hand_x - x, hand_y - y
+    return dx * dx + dy * dy <= r_ee * r_ee and arm_z >= 0.0 and hand_z <= height + ee_margin
+
+
+def body_gap_one(body, row) -> float:
+    """Lower bound on the distance from the arm body to one ungrown obstacle (0 when touching)."""
+    carriage_x, carriage_y, hand_x, hand_y, hand_z, arm_z = body
+    x, y, radius, height = row
+    arm_xy = max(0.0, math.sqrt(_segment_gap_sq(x, y, carriage_x, carriage_y, hand_x, hand_y)) - radius)
+    arm_gap = math.hypot(arm_xy, max(0.0, arm_z - height))
+    drop_xy = max(0.0, math.hypot(hand_x - x, hand_y - y) - radius)
+    drop_gap = math.hypot(drop_xy, max(0.0, hand_z - height))
+    return min(arm_gap, drop_gap)

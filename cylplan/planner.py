@@ -245,6 +245,7 @@ class _Run:
     def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, rng: np.random.Generator):
         self.scene, self.arm, self.params, self.rng = scene, arm, params, rng
         self.obstacles = scene.obstacle_array
+        self.rows = [tuple(float(v) for v in row) for row in self.obstacles]
         self.paper = params.mode == "paper"
         self.points: list[np.ndarray] = []
         self.q: list[np.ndarray] = []
@@ -254,6 +255,7 @@ class _Run:
         self.used_waypoints: list[np.ndarray] = []
         self.steps = 0
         self.escapes = 0
+        self.clearance_of_last = 0.0  # clearance the last pose is known to keep (the start: none known)
         self.pending_events: list[str] = []
 
     # ------------------------------------------------------------ the loop
@@ -293,89 +295,133 @@ class _Run:
         return Status.STEP_LIMIT, f"{p.max_steps} steps taken without reaching the goal"
 
     # ------------------------------------------------------ corrected step
+    # The inner loop runs on plain floats (collision.*_one, Arm.*_one): among a
+    # handful of obstacles numpy's per-call overhead would cost ten times the maths.
     def _corrected_step(self, target) -> str:
-        p, arm = self.params, self.arm
+        p = self.params
         p_h, q_h = self.points[-1], self.q[-1]
-        to_target = vectors.attract(p_h, target)
-        distance = float(np.linalg.norm(to_target))
-        selected = np.flatnonzero(collision.ee_cone_select(p_h, target, self.obstacles, p.cone_half_angle, p.ee_margin))
-        t, _, normal = collision.segment_entry(p_h, target, self.obstacles[selected], p.ee_margin)
-        hit = np.isfinite(t)
-        d_a = t[hit] * distance
-        repel_vectors = vectors.repel_normal(normal[hit], d_a, p.rho, p.k_rep)
-        attract_unit = to_target / max(distance, 1e-12)
-        resultant = vectors.resultant(attract_unit, repel_vectors)
-        alpha = vectors.step_size(np.append(d_a, self._nearest_surface(p_h)), p.rho, p.alpha_near, p.alpha_far)
-        repels = tuple((int(i), v) for i, v in zip(selected[hit], repel_vectors))
-        if distance <= alpha and not hit.any():
-            candidate = np.asarray(target, dtype=float)
-        elif float(np.linalg.norm(resultant)) < 1e-9:
-            self._record(p_h, target, attract_unit, repels, resultant, alpha, selected, ["resultant vanished"])
+        a = (float(p_h[0]), float(p_h[1]), float(p_h[2]))
+        goal = (float(target[0]), float(target[1]), float(target[2]))
+        d = (goal[0] - a[0], goal[1] - a[1], goal[2] - a[2])  # attract vector P_h→P_g (eq. 6)
+        distance = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        unit = (d[0] / distance, d[1] / distance, d[2] / distance)
+        selected, repels, contacts = [], [], []
+        rx, ry, rz = unit  # resultant R (eq. 10), starting from the unit attract vector
+        for i, row in enumerate(self.rows):
+            if not collision.cone_one(a, d, row, p.cone_half_angle, p.ee_margin):  # eq. (22), corrected
+                continue
+            selected.append(i)
+            entry = collision.entry_one(a, d, row, p.ee_margin, p.ee_margin)  # eq. (15)-(17), exact
+            if entry is None:
+                continue
+            t, normal = entry
+            d_a = t * distance  # eq. (9)
+            contacts.append(d_a)
+            if d_a <= p.rho:  # corrected eq. (7)-(8): along the normal, weight k_rep(rho/D_a - 1)
+                w = p.k_rep * (p.rho / max(d_a, 1e-9) - 1.0)
+                repels.append((i, np.array([w * normal[0], w * normal[1], w * normal[2]])))
+                rx, ry, rz = rx + w * normal[0], ry + w * normal[1], rz + w * normal[2]
+        nearest = min(contacts + [self._nearest_surface(a)])
+        alpha = p.alpha_near if nearest <= p.rho else p.alpha_far  # eq. (12)
+        resultant = np.array([rx, ry, rz])
+        self._record(p_h, target, np.array(unit), tuple(repels), resultant, alpha, selected, [])
+        length = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if distance <= alpha and not contacts:
+            candidate = goal
+        elif length < 1e-9:
+            self.trace[-1] = _with_event(self.trace[-1], "resultant vanished")
             return "stalled"
-        else:
-            candidate = self._push_out(self._saturate(vectors.step(p_h, resultant, alpha)))
-        self._record(p_h, target, attract_unit, repels, resultant, alpha, selected, [])
+        else:  # eq. (11) with "+ P_h"
+            candidate = self._push_out(self._saturate((a[0] + alpha * rx / length, a[1] + alpha * ry / length,
+                                                       a[2] + alpha * rz / length)))
         if candidate is None:
             return "blocked"
-        return self._move_to(q_h, candidate, target)
+        return self._move_to(q_h, candidate, candidate == goal)
 
-    def _move_to(self, q_h, candidate, target) -> str:
+    def _move_to(self, q_h, candidate, final: bool) -> str:
         """Take the step to ``candidate``, lifting or dropping q2 first when the arm would collide (eq. 21)."""
         p, arm = self.params, self.arm
-        q_c = self._joints(candidate)
-        final = np.array_equal(candidate, target)
+        q_c = np.array(arm.clip_one(*arm.ik_one(*candidate)) + (0.0,))
         # The target itself was validated at zero margin; the margins are for the way there.
-        hits = collision.body_hits(arm, q_c, self.obstacles, *((0.0, 0.0, 0.0) if final else p.margins))
-        if hits.any():
+        margins = (0.0, 0.0, 0.0) if final else p.margins
+        body = collision.body_one(arm, q_c[0], q_c[1], q_c[2])
+        hit = next((i for i, row in enumerate(self.rows) if collision.body_hits_one(body, row, *margins)), None)
+        if hit is not None:
             escape = collision.q2_escape(arm, q_h, q_c, self.obstacles, p.q2_step, self.rng, p.margins)
             if escape is None:
                 return "blocked"
             delta, i = escape
             lifted = q_h.copy()
             lifted[1] += delta
-            self.trace[-1] = _with_event(self.trace[-1], f"arm collision with obstacle {int(np.argmax(hits))}: "
-                                                         f"q2 {'+' if delta > 0 else '-'}{i}u")
-            self._append(arm.fk(lifted), lifted)
+            sign = "+" if delta > 0 else "-"
+            self.trace[-1] = _with_event(self.trace[-1], f"arm collision with obstacle {hit}: q2 {sign}{i}u")
+            self._append(np.array(arm.fk_one(*lifted[:3])), lifted)
+            self.clearance_of_last = min(p.margins)  # q2_escape checked the lifted pose with the margins
             q_h = lifted
-            q_c = q_c.copy()
             q_c[1] += delta
-            candidate = arm.fk(q_c)
-        if collision.motion_hits(arm, q_h, q_c, self.obstacles, p.sweep_margin, p.sweep_spacing):
+            candidate = arm.fk_one(*q_c[:3])
+            final = False
+        clear_by = min(margins)  # both ends passed body_hits with at least this clearance
+        if not self._motion_clear(q_h, q_c, min(clear_by, self.clearance_of_last)):
             return "blocked"
-        self._append(candidate, q_c)
-        return "arrived" if np.array_equal(candidate, target) else "moved"
+        self._append(np.array(candidate), q_c)
+        self.clearance_of_last = clear_by
+        return "arrived" if final else "moved"
 
-    def _saturate(self, point) -> np.ndarray:
+    def _motion_clear(self, q_a, q_b, known_clearance: float) -> bool:
+        """Is the joint-space motion q_a→q_b clear? Cheap when both ends are far enough from everything.
+
+        No body point moves more than the bound ``max_body_motion`` along the
+        way, so every intermediate pose is within half of it of an end pose: if
+        both ends keep that much clearance (plus sweep_margin), the motion does.
+        ``known_clearance`` is what the end poses are already known to keep;
+        otherwise their gaps are measured, and failing that the body is sampled
+        every sweep_spacing mm.
+        """
+        p, arm = self.params, self.arm
+        motion = float(collision.max_body_motion(arm, q_a, q_b))
+        if 0.5 * motion + p.sweep_margin < known_clearance:
+            return True
+        body_a = collision.body_one(arm, q_a[0], q_a[1], q_a[2])
+        body_b = collision.body_one(arm, q_b[0], q_b[1], q_b[2])
+        needed = 0.5 * motion + p.sweep_margin
+        if all(collision.body_gap_one(body_a, row) > needed and collision.body_gap_one(body_b, row) > needed
+               for row in self.rows):
+            return True
+        return not collision.motion_hits(arm, q_a, q_b, self.obstacles, p.sweep_margin, p.sweep_spacing)
+
+    def _saturate(self, point) -> tuple[float, float, float]:
         """Field-pushed points can leave W anywhere; the paper never handles it: saturate the joints."""
-        q = self.arm.clip(self.arm.ik(point, check=False))
-        return self.arm.fk(q)
+        arm = self.arm
+        return arm.fk_one(*arm.clip_one(*arm.ik_one(float(point[0]), float(point[1]), float(point[2]))))
 
-    def _push_out(self, point) -> np.ndarray | None:
+    def _push_out(self, point):
         """Move a point that landed inside a grown obstacle onto its surface (the nearer face)."""
         margin = self.params.ee_margin
         for _ in range(3):
-            inside = contains(self.obstacles, point, margin)
-            if not inside.any():
+            inside = next((row for row in self.rows if _inside(point, row, margin)), None)
+            if inside is None:
                 return point
-            x, y, radius, height = self.obstacles[int(np.argmax(inside))]
+            x, y, radius, height = inside
             radius, top = radius + margin + 1e-6, height + margin + 1e-6
-            offset = point[:2] - (x, y)
-            d = float(np.linalg.norm(offset))
-            point = point.copy()
+            ox, oy = point[0] - x, point[1] - y
+            d = math.hypot(ox, oy)
             if top - point[2] < radius - d:
-                point[2] = top
+                point = (point[0], point[1], top)
+            elif d > 1e-12:
+                point = (x + ox / d * radius, y + oy / d * radius, point[2])
             else:
-                point[:2] = np.array([x, y]) + (offset / d if d > 1e-12 else np.array([1.0, 0.0])) * radius
+                point = (x + radius, y, point[2])
             point = self._saturate(point)
-        return None if contains(self.obstacles, point, margin).any() else point
+        return None if any(_inside(point, row, margin) for row in self.rows) else point
 
-    def _nearest_surface(self, p_h) -> float:
+    def _nearest_surface(self, a) -> float:
         """Distance from P_h to the nearest obstacle surface (top view and height gaps combined)."""
-        if len(self.obstacles) == 0:
-            return math.inf
-        gap_xy = np.maximum(np.hypot(p_h[0] - self.obstacles[:, 0], p_h[1] - self.obstacles[:, 1]) - self.obstacles[:, 2], 0)
-        gap_z = np.maximum(p_h[2] - self.obstacles[:, 3], 0)
-        return float(np.hypot(gap_xy, gap_z).min())
+        best = math.inf
+        for x, y, radius, height in self.rows:
+            gap_xy = max(math.hypot(a[0] - x, a[1] - y) - radius, 0.0)
+            best = min(best, math.hypot(gap_xy, max(a[2] - height, 0.0)))
+        return best
 
     # ---------------------------------------------------------- paper step
     def _paper_step(self, target) -> str:
@@ -528,6 +574,14 @@ class _Run:
         self.pending_events = []
         self.trace.append(StepRecord(self.steps, p_h, np.asarray(target, dtype=float), attract, repels, resultant,
                                      float(alpha), tuple(int(i) for i in selected), tuple(events)))
+
+
+def _inside(point, row, margin: float) -> bool:
+    """Eq. (31) with the floor, for one point and one obstacle grown by ``margin``."""
+    x, y, radius, height = row
+    dx, dy = point[0] - x, point[1] - y
+    r = radius + margin
+    return dx * dx + dy * dy <= r * r and 0.0 <= point[2] <= height + margin
 
 
 def _with_event(record: StepRecord, event: str) -> StepRecord:

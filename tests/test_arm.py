@@ -159,3 +159,12 @@ def test_bad_geometry_raises_naming_field(kwargs, field):
     with pytest.raises(cylplan.SceneError) as info:
         cylplan.Arm(**kwargs)
     assert info.value.field == field
+
+
+@given(joints)
+def test_scalar_twins_match_the_array_functions(q):
+    p = ARM.fk(np.array(q))
+    np.testing.assert_allclose(ARM.fk_one(*q[:3]), p, atol=1e-12)
+    np.testing.assert_allclose(ARM.ik_one(*p), ARM.ik(p, check=False), atol=1e-9)
+    wild = np.array(q[:3]) * 3 - 100
+    np.testing.assert_allclose(ARM.clip_one(*wild), ARM.clip(wild), atol=0)

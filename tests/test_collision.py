@@ -160,3 +160,30 @@ def test_motion_hits_catches_a_sweep_whose_ends_are_clear(arm):
     assert not collision.body_hits(arm, np.stack([q0, q1]), rows, 0, 0, 0).any()
     assert collision.motion_hits(arm, q0, q1, rows, margin=0.0)
     assert collision.first_motion_hit(arm, np.stack([q0, q0, q1]), rows, 0.0) == 1
+
+
+# ------------------------------------------------ scalar twins agree with the arrays
+@given(point, point, cylinder, st.floats(0, 10), st.floats(0.0, 3.0))
+def test_scalar_entry_and_cone_match_the_vectorised_ones(p_a, p_b, rows, margin, gamma):
+    t, _, normal = collision.segment_entry(p_a, p_b, rows, margin)
+    one = collision.entry_one(tuple(p_a), tuple(p_b - p_a), tuple(rows[0]), margin, margin)
+    if np.isfinite(t[0]):
+        assert one is not None and one[0] == pytest.approx(t[0], abs=1e-9)
+        np.testing.assert_allclose(one[1], normal[0], atol=1e-9)
+    else:
+        assert one is None
+    assert collision.cone_one(tuple(p_a), tuple(p_b - p_a), tuple(rows[0]), gamma, margin) == \
+        bool(collision.ee_cone_select(p_a, p_b, rows, gamma, margin)[0])
+
+
+def test_scalar_body_checks_match_the_vectorised_ones(arm, rng):
+    from cylplan.verify import body_clearance
+
+    rows = cylplan.Scene.example("trap-near-core").obstacle_array
+    for q in random_joints(arm, rng, 500):
+        body = collision.body_one(arm, *q[:3])
+        for margins in ((0.0, 0.0, 0.0), (10.0, 7.0, 5.0)):
+            expected = collision.body_hits(arm, q, rows, *margins)
+            assert [collision.body_hits_one(body, tuple(r), *margins) for r in rows] == list(expected)
+        gap = min(collision.body_gap_one(body, tuple(r)) for r in rows)
+        assert gap == pytest.approx(max(0.0, float(body_clearance(arm, q[None], rows)[0])), abs=1e-9)
