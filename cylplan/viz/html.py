@@ -1,0 +1,75 @@
+"""Standalone HTML: meshcat's viewer bundle plus the scene's commands, opening from file:// with no server."""
+
+from __future__ import annotations
+
+import base64
+import html as html_escape
+import json
+import pathlib
+
+from .state import SceneState
+
+BUNDLE = pathlib.Path(__import__("meshcat").__file__).parent / "viewer" / "dist" / "main.min.js"
+
+_PAGE = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>{title}</title>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#cylplan-caption {{ position: absolute; left: 8px; bottom: 8px; font: 13px sans-serif; color: #fff;
+  background: rgba(0,0,0,0.45); padding: 4px 8px; border-radius: 4px; }}</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+<div id="cylplan-caption">{caption}</div>
+<script>{bundle}</script>
+<script>
+(function () {{
+  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+  var commands = {commands};
+  commands.forEach(function (text) {{
+    var bytes = Uint8Array.from(atob(text), function (c) {{ return c.charCodeAt(0); }});
+    viewer.handle_command_bytearray(bytes);
+  }});
+  window.cylplanViewer = viewer;
+  window.cylplanCommandsApplied = commands.length;
+}})();
+</script>
+</body>
+</html>
+"""
+
+
+def bundle_source() -> str:
+    """meshcat's viewer bundle, as shipped inside the meshcat package."""
+    return BUNDLE.read_text(encoding="utf-8")
+
+
+def static_html(state: SceneState, title: str = "cylplan", caption: str = "") -> str:
+    """A self-contained page showing ``state`` (animation included)."""
+    encoded = [base64.b64encode(b).decode("ascii") for b in state.replay()]
+    return _PAGE.format(title=html_escape.escape(title), caption=html_escape.escape(caption),
+                        bundle=bundle_source().replace("</script", "<\\/script"), commands=json.dumps(encoded))
+
+
+def save_html(path, state: SceneState, title: str = "cylplan", caption: str = "") -> pathlib.Path:
+    path = pathlib.Path(path)
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(static_html(state, title, caption), encoding="utf-8")
+    partial.replace(path)
+    return path
+
+
+def plan_html(scene, plan=None, path=None, fps: int = 30, max_frames: int = 500) -> str:
+    """The scene, its path and an animation of the plan as one page; written to ``path`` when given."""
+    from .meshcat_scene import animation_command, scene_commands
+
+    state = SceneState()
+    state.apply_all(scene_commands(scene, plan))
+    caption = scene.name
+    if plan is not None and len(plan.joints) > 1:
+        state.apply(animation_command(scene.arm, plan.joints, fps=fps, max_frames=max_frames, repetitions=1000))
+        caption = f"{scene.name}: {plan.status.value}, {len(plan.points)} points"
+    text = static_html(state, title=f"cylplan: {scene.name}", caption=caption)
+    if path is not None:
+        save_html(path, state, title=f"cylplan: {scene.name}", caption=caption)
+    return text

@@ -1,0 +1,95 @@
+"""The notebook viewer: an anywidget that runs meshcat's viewer bundle in the output cell.
+
+Commands travel over the widget's comm as binary buffers, so it needs no port,
+no zmq server and no proxy: it works on JupyterHub, Binder and any remote
+kernel. The viewer keeps the compacted scene (``SceneState``) and replays it
+to every view that announces itself, so a reloaded page or a cell shown twice
+shows the same scene. The viewer bundle is sent once per page on request and
+never lands in the saved notebook.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import anywidget
+import numpy as np
+import traitlets
+from meshcat.commands import Delete
+
+from . import meshcat_scene as ms
+from .html import BUNDLE
+from .state import SceneState
+
+
+class Viewer(anywidget.AnyWidget):
+    """A meshcat 3-D view in the notebook. ``show_scene``, ``pose``, ``move_obstacle``, ``draw_path``, ``play``."""
+
+    _esm = pathlib.Path(__file__).with_name("viewer.js")
+    height = traitlets.Int(420).tag(sync=True)
+
+    def __init__(self, scene=None, plan=None, **kwargs):
+        super().__init__(**kwargs)
+        self.state = SceneState()
+        self.scene = None
+        self.sent_commands = 0
+        self.on_msg(self._on_message)
+        if scene is not None:
+            self.show_scene(scene, plan)
+
+    # ------------------------------------------------------------ the comm
+    def _on_message(self, _widget, content, _buffers) -> None:
+        kind = content.get("type") if isinstance(content, dict) else None
+        if kind == "need-bundle":
+            self.send({"type": "bundle"}, buffers=[BUNDLE.read_bytes()])
+        elif kind == "ready":
+            self._send_packed(self.state.replay())
+
+    def _send_packed(self, packed: list[bytes]) -> None:
+        if packed:
+            self.send({"type": "commands"}, buffers=packed)
+            self.sent_commands += len(packed)
+
+    def apply(self, commands) -> None:
+        """Record meshcat command objects in the scene and send them to every open view."""
+        self._send_packed(self.state.apply_all(commands))
+
+    # ------------------------------------------------------------- the API
+    def show_scene(self, scene, plan=None, q=None, workspace: bool = True) -> None:
+        """Draw a scene (and a plan's path and markers) from nothing."""
+        self.scene = scene
+        self.apply([Delete(ms._path(ms.ROOT))] + ms.scene_commands(scene, plan, q, workspace))
+
+    def pose(self, q) -> None:
+        """Move the arm to joints q = [q1 rad, q2 mm, q3 mm(, q4 rad)]."""
+        self.apply(ms.arm_pose_commands(self._scene().arm, q))
+
+    def move_obstacle(self, index: int, x: float, y: float) -> None:
+        c = self._scene().obstacles[index]
+        self.apply(ms.move_obstacle_commands(index, x, y, c.height))
+
+    def draw_path(self, points, name: str = "path") -> None:
+        self.apply(ms.path_commands(points, name=name))
+
+    def draw_markers(self, scene, virtual_goals=()) -> None:
+        self.apply(ms.marker_commands(scene, virtual_goals))
+
+    def show_step(self, record, arm_joints=None) -> None:
+        """The vectors of one planner step (and, if given, the arm at that step)."""
+        commands = ms.step_vector_commands(record)
+        if arm_joints is not None:
+            commands += ms.arm_pose_commands(self._scene().arm, arm_joints)
+        self.apply(commands)
+
+    def play(self, plan, fps: int = 30, repetitions: int = 1) -> None:
+        """Animate the arm along a plan's joint sets."""
+        self.apply([ms.animation_command(self._scene().arm, plan.joints, fps=fps, repetitions=repetitions)])
+
+    def scrub(self, plan, index: int) -> None:
+        """Show the arm at joint set ``index`` of a plan."""
+        self.pose(plan.joints[int(np.clip(index, 0, len(plan.joints) - 1))])
+
+    def _scene(self):
+        if self.scene is None:
+            raise RuntimeError("call show_scene(scene) first: the viewer needs a scene to pose its arm in")
+        return self.scene

@@ -1,0 +1,116 @@
+"""Helpers for the browser tests: Debian's headless Chromium driven by Playwright, and a JupyterLab on 127.0.0.1."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import pathlib
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def require_chromium() -> None:
+    """Skip with a reason when Chromium or Playwright is missing, except under CI, where that is a failure."""
+    missing = []
+    if not os.path.exists(CHROMIUM):
+        missing.append("Debian's chromium (apt-get install chromium)")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        missing.append("playwright (pip install playwright)")
+    if missing:
+        message = "browser tests need " + " and ".join(missing)
+        if os.environ.get("CI"):
+            pytest.fail(message + "; CI must install them")
+        pytest.skip(message)
+
+
+@contextlib.contextmanager
+def browser(width: int = 1100, height: int = 800):
+    require_chromium()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        instance = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        try:
+            page = instance.new_page(viewport={"width": width, "height": height})
+            yield page
+        finally:
+            instance.close()
+
+
+def pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def obstacle_red_fraction(image: np.ndarray) -> float:
+    """Share of pixels in the obstacles' red (0xd62728, shaded), which nothing else in the scene uses."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return float(((r > 90) & (r > 2.4 * g) & (r > 2.4 * b)).mean())
+
+
+def changed_fraction(a: np.ndarray, b: np.ndarray) -> float:
+    return float((np.abs(a - b).sum(axis=-1) > 40).mean())
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
+    """JupyterLab serving ``root`` on 127.0.0.1 with a temporary config and runtime dir."""
+    port = free_port()
+    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(root / ".jupyter-config"),
+               JUPYTER_RUNTIME_DIR=str(root / ".jupyter-runtime"), CYLPLAN_RUNNING_AS_TEST="1")
+    jupyter = pathlib.Path(sys.executable).with_name("jupyter")
+    command = [str(jupyter), "lab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
+               f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}",
+               "--LabApp.news_url=", "--ServerApp.disable_check_xsrf=True"]
+    if os.geteuid() == 0:
+        command.append("--allow-root")
+    log = open(root / "jupyter.log", "w")
+    process = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            try:
+                urllib.request.urlopen(f"{url}/api/status?token={token}", timeout=2)
+                break
+            except OSError:
+                if process.poll() is not None:
+                    raise RuntimeError("jupyter lab exited: " + (root / "jupyter.log").read_text()[-2000:])
+                time.sleep(0.5)
+        else:
+            raise RuntimeError("jupyter lab did not start in 60 s")
+        yield url, token
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+        log.close()
+
+
+def run_all_cells(page) -> None:
+    """JupyterLab's Run > Run All Cells."""
+    page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+    page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()

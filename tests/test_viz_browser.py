@@ -1,0 +1,90 @@
+"""Browser tests: the standalone HTML and the notebook viewer widget, rendered by headless Chromium (WebGL)."""
+
+import os
+import pathlib
+import time
+
+import nbformat
+import pytest
+
+import cylplan
+from cylplan.viz.html import plan_html
+
+from .browser import browser, changed_fraction, jupyter_lab, obstacle_red_fraction, pixels, run_all_cells
+
+
+@pytest.fixture(scope="module")
+def six():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    return scene, cylplan.plan(scene)
+
+
+def test_standalone_html_shows_the_scene_and_its_animation_moves(tmp_path, six):
+    scene, result = six
+    page_file = tmp_path / "six.html"
+    plan_html(scene, result, page_file)
+    assert page_file.stat().st_size < 2_000_000
+    with browser(900, 650) as page:
+        page.goto(page_file.as_uri())
+        page.wait_for_function("window.cylplanCommandsApplied > 10")
+        time.sleep(0.8)
+        first = pixels(page.screenshot())
+        time.sleep(2.5)
+        second = pixels(page.screenshot())
+    assert obstacle_red_fraction(first) > 0.002, "no obstacle-red pixels: the scene did not render"
+    assert changed_fraction(first, second) > 0.0005, "the animation did not move"
+
+
+def test_empty_scene_has_no_obstacle_red(tmp_path):
+    # The colour test can fail: a scene without obstacles shows no obstacle red.
+    scene = cylplan.Scene(obstacles=[], start=(-350, 350, 380), goal=(-380, -330, 420))
+    page_file = tmp_path / "empty.html"
+    plan_html(scene, None, page_file)
+    with browser(900, 650) as page:
+        page.goto(page_file.as_uri())
+        page.wait_for_function("window.cylplanCommandsApplied > 5")
+        time.sleep(0.8)
+        assert obstacle_red_fraction(pixels(page.screenshot())) < 0.0005
+
+
+DOCS = pathlib.Path(__file__).resolve().parent.parent / "docs"
+
+VIEWER_NOTEBOOK = [
+    "import numpy as np, ipywidgets as widgets\nimport cylplan\nfrom cylplan.viz.widget import Viewer",
+    "scene = cylplan.Scene.example('paper-six-obstacles')\nviewer = Viewer(scene, height=450)\n"
+    "q = np.append(scene.arm.ik(scene.start), 0.0)\n"
+    "slider = widgets.FloatSlider(value=float(q[0]), min=0.0, max=3.3, step=0.1, description='q1')\n"
+    "def move(change):\n    q[0] = change['new']\n    viewer.pose(q)\n"
+    "slider.observe(move, 'value')\ndisplay(viewer, slider)",
+]
+
+
+def _canvas_shot(page):
+    canvas = page.locator(".cylplan-viewer canvas").first
+    return pixels(canvas.screenshot())
+
+
+def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
+    nbformat.write(nb, tmp_path / "viewer.ipynb")
+    with jupyter_lab(tmp_path) as (url, token), browser(1200, 900) as page:
+        page.goto(f"{url}/lab/tree/viewer.ipynb?reset&token={token}")
+        page.wait_for_selector(".jp-Notebook", timeout=60_000)
+        page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
+        run_all_cells(page)
+        page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
+        time.sleep(1.5)
+        before = _canvas_shot(page)
+        assert obstacle_red_fraction(before) > 0.002, "the viewer's canvas does not show the obstacles"
+        handle = page.locator(".widget-slider .ui-slider-handle, .widget-slider .noUi-handle").first
+        handle.click()
+        for _ in range(8):
+            page.keyboard.press("ArrowRight")
+        time.sleep(2.0)
+        after = _canvas_shot(page)
+        assert changed_fraction(before, after) > 0.001, "moving the q1 slider did not move the rendered arm"
+        shot = page.screenshot(path=str(tmp_path / "jupyterlab-viewer.png"))
+        if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):  # refreshes the README's picture
+            (DOCS / "viewer-jupyterlab.png").write_bytes(shot)
