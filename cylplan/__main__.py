@@ -1,4 +1,4 @@
-"""Command line: ``python -m cylplan plan|verify|examples``.
+"""Command line: ``python -m cylplan plan|verify|demo|examples``.
 
 Bad input prints the typed error's message (which names the field and the
 fix) and exits with code 2, without a traceback.
@@ -53,6 +53,36 @@ def cmd_verify(args) -> int:
     return 0 if report.ok else EXIT_NOT_REACHED
 
 
+def cmd_demo(args) -> int:
+    """The paper's two experiments (Fig. 9) as HTML viewers and PNG figures."""
+    from .viz import figures
+    from .viz.html import plan_html
+
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in ("paper-six-obstacles", "paper-virtual-goal"):
+        scene = Scene.example(name)
+        result = plan(scene, seed=args.seed)
+        report = verify(result, scene)
+        print(f"{name}: {result.status.value}, {len(result.virtual_goals)} virtual goal(s), "
+              f"verify {'clean' if report.ok else 'PROBLEMS FOUND'}")
+        plan_html(scene, result, out / f"{name}.html")
+        written.append(out / f"{name}.html")
+        for suffix, draw in (("top", lambda: figures.top_view(scene, result).figure),
+                             ("heights", lambda: figures.heights_figure(scene, result).figure),
+                             ("joints", lambda: figures.joints_figure(result))):
+            path = out / f"{name}-{suffix}.png"
+            draw().savefig(path, dpi=110)
+            written.append(path)
+    path = out / "workspace.png"
+    figures.workspace_figure(Scene.example("paper-six-obstacles").arm).savefig(path, dpi=90)
+    written.append(path)
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
 def cmd_examples(args) -> int:
     for name in Scene.examples():
         scene = Scene.example(name)
@@ -74,6 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("plan")
     v.add_argument("--json", action="store_true", help="also print the report as JSON")
     v.set_defaults(run=cmd_verify)
+    d = sub.add_parser("demo", help="plan the paper's two experiments; write HTML viewers and PNG figures")
+    d.add_argument("--out", default="demo")
+    d.add_argument("--seed", type=int, default=0)
+    d.set_defaults(run=cmd_demo)
     e = sub.add_parser("examples", help="list the shipped scenes")
     e.set_defaults(run=cmd_examples)
     return parser

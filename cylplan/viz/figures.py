@@ -1,15 +1,22 @@
-"""matplotlib figures: the top view of a scene with its path. Library code never sets a backend."""
+"""matplotlib figures: the workspace (Fig. 2), the top view, heights, vectors and joints along a path.
+
+Library code never picks a backend: figures are made as ``matplotlib.figure.Figure``
+objects (no pyplot), which notebooks display and ``savefig`` writes anywhere.
+Every function takes an ``ax`` to draw into, or makes its own figure.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.figure import Figure
+
+from ..units import to_degrees
 
 
-def _axes(ax):
+def _axes(ax, projection=None, size=(6, 6)):
     if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(6, 6))
+        fig = Figure(figsize=size)
+        ax = fig.add_subplot(projection=projection)
     return ax
 
 
@@ -40,12 +47,104 @@ def top_view(scene, plan=None, ax=None, title: str | None = None):
     ax.plot(*scene.goal[:2], "*", color="tab:blue", ms=12, label="goal")
     if plan is not None:
         ax.plot(plan.points[:, 0], plan.points[:, 1], color="k", lw=1.5, label=f"path ({plan.status.value})")
-        for v in plan.virtual_goals:
-            ax.plot(v[0], v[1], "D", color="tab:purple", label="virtual goal")
+        for k, v in enumerate(plan.virtual_goals):
+            ax.plot(v[0], v[1], "D", color="tab:purple", label="virtual goal" if k == 0 else None)
     ax.plot(0, 0, "s", color="0.3", label="column")
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_title(title or scene.name)
+    ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def paper_workspace_curves(arm, n: int = 60) -> list[np.ndarray]:
+    """Fig. (2)'s construction: hold each pair of joints at a combination of limits, sweep the third (eq. 5)."""
+    limits = arm.limits[:3]
+    curves = []
+    for sweep in range(3):
+        held = [j for j in range(3) if j != sweep]
+        for a in limits[held[0]]:
+            for b in limits[held[1]]:
+                q = np.zeros((n, 3))
+                q[:, sweep] = np.linspace(*limits[sweep], n)
+                q[:, held[0]], q[:, held[1]] = a, b
+                curves.append(arm.fk(q))
+    return curves
+
+
+def workspace_figure(arm, fig=None, samples: int = 20_000, seed: int = 0):
+    """Fig. (2) reproduced (left, 3-D) beside the exact region in top view, sampled and tested (right)."""
+    fig = fig or Figure(figsize=(11, 5))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    for curve in paper_workspace_curves(arm):
+        ax3.plot(curve[:, 0], curve[:, 1], curve[:, 2], color="tab:blue", lw=1)
+    ax3.set_title("Fig. (2) as the paper draws it", fontsize=10)
+    ax3.set_xlabel("x (mm)")
+    ax3.set_ylabel("y (mm)")
+    ax3.set_zlabel("z (mm)")
+    ax = fig.add_subplot(1, 2, 2)
+    rng = np.random.default_rng(seed)
+    b = arm.workspace_bounds()
+    points = np.column_stack([rng.uniform(-b.r_outer, b.r_outer, samples), rng.uniform(-b.r_outer, b.r_outer, samples),
+                              np.full(samples, 0.5 * (b.z_min + b.z_max))])
+    inside = arm.in_workspace(points)
+    ax.scatter(points[inside, 0], points[inside, 1], s=1, color="tab:green", label="in W (exact test)")
+    ax.scatter(points[~inside, 0], points[~inside, 1], s=1, color="0.85", label="outside W")
+    draw_workspace_outline(ax, arm)
+    ax.set_aspect("equal")
+    ax.set_title(f"exact W, top view: r in [{b.r_inner:.1f}, {b.r_outer:.1f}] mm", fontsize=10)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(loc="lower left", fontsize=8, markerscale=6)
+    return fig
+
+
+def heights_figure(scene, plan, ax=None):
+    """End-effector and arm heights along the path, against the heights of the obstacles passed."""
+    ax = _axes(ax, size=(8, 4))
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(plan.points, axis=0), axis=-1))])
+    ax.plot(s, plan.points[:, 2], label="end effector z_h")
+    ax.plot(s, plan.points[:, 2] + scene.arm.a3, label="arm z_rh = z_h + a3")
+    for i, c in enumerate(scene.obstacles):
+        ax.axhline(c.height, color="tab:red", lw=0.6, alpha=0.5)
+        ax.annotate(f"H{i}", (s[-1], c.height), fontsize=7, color="tab:red")
+    ax.set_xlabel("path length (mm)")
+    ax.set_ylabel("height (mm)")
+    ax.set_title("heights along the path (red: obstacle tops)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def joints_figure(plan, fig=None):
+    """The four joint variables along the plan (q1, q4 in degrees; q2, q3 in mm)."""
+    fig = fig or Figure(figsize=(9, 6))
+    axes = fig.subplots(2, 2, sharex=True)
+    names = [("q1 (deg)", True), ("q2 (mm)", False), ("q3 (mm)", False), ("q4 (deg)", True)]
+    for k, (ax, (name, angle)) in enumerate(zip(axes.flat, names)):
+        values = to_degrees(plan.joints[:, k]) if angle else plan.joints[:, k]
+        ax.plot(values)
+        ax.set_ylabel(name)
+    for ax in axes[1]:
+        ax.set_xlabel("joint set")
+    fig.suptitle("joint sets of the plan (exact solve)")
+    return fig
+
+
+def vectors_figure(scene, record, ax=None, scale: float = 60.0):
+    """Top view of one planner step: attract (green), repels (red), resultant (black)."""
+    ax = _axes(ax)
+    top_view(scene, None, ax=ax, title=f"step {record.index}: alpha = {record.alpha:g} mm")
+    p = record.point
+    arrows = [(record.attract, "tab:green", "attract")]
+    arrows += [(v, "tab:red", f"repel {i}") for i, v in record.repels]
+    arrows.append((record.resultant, "k", "resultant"))
+    for v, colour, label in arrows:
+        n = float(np.linalg.norm(v[:2]))
+        if n > 1e-12:
+            d = v[:2] / max(float(np.linalg.norm(record.attract[:2])), 1e-12) * scale
+            ax.annotate("", xy=(p[0] + d[0], p[1] + d[1]), xytext=(p[0], p[1]),
+                        arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5})
+            ax.plot([], [], color=colour, label=label)
     ax.legend(loc="best", fontsize=8)
     return ax
