@@ -9,7 +9,7 @@ import os
 from .arm import ASSUMED_GEOMETRY_NOTE, Arm, WorkspaceBounds
 from .errors import CylplanError, FieldError, HardwareError, OutOfWorkspace, ParameterError, SceneError
 from .obstacles import Cylinder
-from .planner import Plan, PlannerParams, Status, StepRecord, plan
+from .planner import Plan, PlannerParams, Status, StepRecord, field_at, plan
 from .scene import Scene, random_scene
 from .verify import Report, verify
 
@@ -21,5 +21,5 @@ __version__ = "0.1.0"
 __all__ = [
     "ASSUMED_GEOMETRY_NOTE", "Arm", "WorkspaceBounds", "CylplanError", "HardwareError",
     "OutOfWorkspace", "SceneError", "FieldError", "ParameterError", "Cylinder", "Scene", "random_scene",
-    "Plan", "PlannerParams", "Status", "StepRecord", "plan", "Report", "verify", "RUNNING_AS_TEST",
+    "Plan", "PlannerParams", "Status", "StepRecord", "plan", "field_at", "Report", "verify", "RUNNING_AS_TEST",
 ]

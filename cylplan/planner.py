@@ -221,6 +221,25 @@ def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = No
                 mode=params.mode, message=message, escapes=run.escapes)
 
 
+def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None, seed: int = 0) -> StepRecord:
+    """The vectors of one planner step taken at ``p_h`` toward ``target`` (default: the goal), as a ``StepRecord``.
+
+    Runs exactly the step the planner runs (paper or corrected, per
+    ``params.mode``); nothing is planned beyond it. For the explorers.
+    """
+    params = params or PlannerParams()
+    p_h = np.asarray(p_h, dtype=float)
+    target = scene.goal if target is None else np.asarray(target, dtype=float)
+    run = _Run(scene, scene.arm, params, np.random.default_rng(seed))
+    run._append(p_h, scene.arm.ik(p_h))
+    run.steps = 1
+    if params.mode == "paper":
+        run._paper_step(target)
+    else:
+        run._corrected_step(target)
+    return run.trace[-1]
+
+
 def _guard(arm, scene, params, status, message, points, joints):
     """Last line of defence: check every motion of the finished path at zero margin.
 

@@ -77,7 +77,16 @@ def free_port() -> int:
 def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
     """JupyterLab serving ``root`` on 127.0.0.1 with a temporary config and runtime dir."""
     port = free_port()
+    labconfig = root / ".jupyter-config" / "labconfig"
+    labconfig.mkdir(parents=True, exist_ok=True)
+    (labconfig / "page_config.json").write_text(  # no "Jupyter news" toast over the page
+        '{"disabledExtensions": {"@jupyterlab/apputils-extension:announcements": true}}')
+    settings = root / ".lab-settings" / "@jupyterlab" / "notebook-extension"
+    settings.mkdir(parents=True, exist_ok=True)
+    # Render every cell: with windowing, cells scrolled out of view leave the DOM.
+    (settings / "tracker.jupyterlab-settings").write_text('{"windowingMode": "none"}')
     env = dict(os.environ, JUPYTER_CONFIG_DIR=str(root / ".jupyter-config"),
+               JUPYTERLAB_SETTINGS_DIR=str(root / ".lab-settings"),
                JUPYTER_RUNTIME_DIR=str(root / ".jupyter-runtime"), CYLPLAN_RUNNING_AS_TEST="1")
     jupyter = pathlib.Path(sys.executable).with_name("jupyter")
     command = [str(jupyter), "lab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
@@ -110,7 +119,50 @@ def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
         log.close()
 
 
-def run_all_cells(page) -> None:
-    """JupyterLab's Run > Run All Cells."""
-    page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
-    page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+def copy_without_outputs(source: pathlib.Path, target_dir: pathlib.Path) -> str:
+    """Copy a notebook with its stored outputs and counts cleared, so a run is visible as new counts."""
+    import nbformat
+
+    nb = nbformat.read(source, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+    nbformat.write(nb, target_dir / source.name)
+    return source.name
+
+
+def open_and_run(page, url: str, token: str, notebook: str) -> None:
+    """Open a notebook in JupyterLab, wait for its kernel, and run all cells."""
+    page.goto(f"{url}/lab/tree/{notebook}?reset&token={token}")
+    page.wait_for_selector(".jp-Notebook", timeout=60_000)
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
+    accept_kernel_dialog(page)
+    run_all_cells(page)
+
+
+def accept_kernel_dialog(page) -> None:
+    """JupyterLab may ask which kernel to start: take the one it proposes."""
+    try:
+        page.locator(".jp-Dialog .jp-mod-accept").first.click(timeout=3_000)
+    except Exception:  # noqa: BLE001 - no dialog: nothing to do
+        pass
+
+
+def slider_handle(page, label: str):
+    """The handle of the ipywidgets slider whose description is ``label``."""
+    slider = page.locator(".widget-slider", has=page.locator(".widget-label", has_text=label)).first
+    return slider.locator(".noUi-handle, .ui-slider-handle").first
+
+
+def run_all_cells(page, tries: int = 5) -> None:
+    """JupyterLab's Run > Run All Cells, again until a cell shows it has started (the kernel may still be starting)."""
+    started = "() => [...document.querySelectorAll('.jp-InputPrompt')].some(p => /[0-9*]/.test(p.textContent))"
+    for _ in range(tries):
+        page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+        page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+        try:
+            page.wait_for_function(started, timeout=10_000)
+            return
+        except Exception:  # noqa: BLE001 - Playwright's TimeoutError: try the menu again
+            accept_kernel_dialog(page)
+    raise AssertionError("Run All Cells never started the notebook")

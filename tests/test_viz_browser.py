@@ -10,7 +10,7 @@ import pytest
 import cylplan
 from cylplan.viz.html import plan_html
 
-from .browser import browser, changed_fraction, jupyter_lab, obstacle_red_fraction, pixels, run_all_cells
+from .browser import browser, changed_fraction, jupyter_lab, obstacle_red_fraction, open_and_run, pixels, slider_handle
 
 
 @pytest.fixture(scope="module")
@@ -70,15 +70,12 @@ def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path):
     nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
     nbformat.write(nb, tmp_path / "viewer.ipynb")
     with jupyter_lab(tmp_path) as (url, token), browser(1200, 900) as page:
-        page.goto(f"{url}/lab/tree/viewer.ipynb?reset&token={token}")
-        page.wait_for_selector(".jp-Notebook", timeout=60_000)
-        page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
-        run_all_cells(page)
+        open_and_run(page, url, token, "viewer.ipynb")
         page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
         time.sleep(1.5)
         before = _canvas_shot(page)
         assert obstacle_red_fraction(before) > 0.002, "the viewer's canvas does not show the obstacles"
-        handle = page.locator(".widget-slider .ui-slider-handle, .widget-slider .noUi-handle").first
+        handle = slider_handle(page, "q1")
         handle.click()
         for _ in range(8):
             page.keyboard.press("ArrowRight")

@@ -25,6 +25,9 @@ _PAGE = """<!DOCTYPE html>
 <script>
 (function () {{
   var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+  var target = {target};
+  viewer.controls.target.set(target[0], target[1], target[2]);
+  viewer.controls.update();
   var commands = {commands};
   commands.forEach(function (text) {{
     var bytes = Uint8Array.from(atob(text), function (c) {{ return c.charCodeAt(0); }});
@@ -47,7 +50,10 @@ def bundle_source() -> str:
 def static_html(state: SceneState, title: str = "cylplan", caption: str = "") -> str:
     """A self-contained page showing ``state`` (animation included)."""
     encoded = [base64.b64encode(b).decode("ascii") for b in state.replay()]
+    from .meshcat_scene import camera_target_local
+
     return _PAGE.format(title=html_escape.escape(title), caption=html_escape.escape(caption),
+                        target=json.dumps(camera_target_local()),
                         bundle=bundle_source().replace("</script", "<\\/script"), commands=json.dumps(encoded))
 
 

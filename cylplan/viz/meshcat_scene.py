@@ -128,6 +128,17 @@ def marker_commands(scene, virtual_goals=()) -> list:
     return commands
 
 
+def point_marker_commands(name: str, point, colour: int, radius_mm: float = 15.0) -> list:
+    """One sphere marker at ``point`` (mm), replacing any earlier marker of that name."""
+    path = _path(ROOT, "markers", name)
+    return [SetObject(g.Sphere(float(_m(radius_mm))), _material(colour), path), SetTransform(_translation(point), path)]
+
+
+def clear_command() -> Delete:
+    """Delete everything cylplan drew (its whole subtree)."""
+    return Delete(_path(ROOT))
+
+
 def path_commands(points, name: str = "path", colour: int = COLOURS["path"]) -> list:
     """The end-effector path as a line."""
     points = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -239,7 +250,18 @@ class _AnimationTarget:
         self.path = path
 
 
-def camera_commands(position_m=(0.9, -1.0, 0.95)) -> list:
+#: Where the camera looks (world metres): the middle of the default workspace, not the column's foot.
+CAMERA_TARGET_M = (-0.25, 0.0, 0.3)
+CAMERA_POSITION_M = (0.55, -0.85, 0.95)
+
+
+def camera_target_local(target_m=CAMERA_TARGET_M) -> list:
+    """The orbit target in the camera's y-up frame (world (x, y, z) is (x, z, −y) there)."""
+    x, y, z = target_m
+    return [x, z, -y]
+
+
+def camera_commands(position_m=CAMERA_POSITION_M) -> list:
     """A view from above and to the side that frames the workspace; ``position_m`` is in world metres.
 
     meshcat's default camera lives in a frame turned +90° about x (y up), so

@@ -43,6 +43,9 @@ async function render({ model, el }) {
   const setSize = viewer.set_3d_pane_size.bind(viewer);
   // meshcat sizes itself from the window; size it from the pane instead.
   viewer.set_3d_pane_size = (w, h) => setSize(w ?? pane.clientWidth, h ?? pane.clientHeight);
+  const target = model.get("camera_target");
+  viewer.controls.target.set(target[0], target[1], target[2]);
+  viewer.controls.update();
   const observer = new ResizeObserver(() => viewer.set_3d_pane_size());
   observer.observe(pane);
   let applied = 0;

@@ -15,7 +15,6 @@ import pathlib
 import anywidget
 import numpy as np
 import traitlets
-from meshcat.commands import Delete
 
 from . import meshcat_scene as ms
 from .html import BUNDLE
@@ -27,15 +26,16 @@ class Viewer(anywidget.AnyWidget):
 
     _esm = pathlib.Path(__file__).with_name("viewer.js")
     height = traitlets.Int(420).tag(sync=True)
+    camera_target = traitlets.List(ms.camera_target_local()).tag(sync=True)  # orbit centre, camera frame
 
-    def __init__(self, scene=None, plan=None, **kwargs):
+    def __init__(self, scene=None, plan=None, q=None, **kwargs):
         super().__init__(**kwargs)
         self.state = SceneState()
         self.scene = None
         self.sent_commands = 0
         self.on_msg(self._on_message)
         if scene is not None:
-            self.show_scene(scene, plan)
+            self.show_scene(scene, plan, q)
 
     # ------------------------------------------------------------ the comm
     def _on_message(self, _widget, content, _buffers) -> None:
@@ -58,7 +58,7 @@ class Viewer(anywidget.AnyWidget):
     def show_scene(self, scene, plan=None, q=None, workspace: bool = True) -> None:
         """Draw a scene (and a plan's path and markers) from nothing."""
         self.scene = scene
-        self.apply([Delete(ms._path(ms.ROOT))] + ms.scene_commands(scene, plan, q, workspace))
+        self.apply([ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace))
 
     def pose(self, q) -> None:
         """Move the arm to joints q = [q1 rad, q2 mm, q3 mm(, q4 rad)]."""

@@ -1,0 +1,77 @@
+# %% [markdown]
+# # 03 · The vectors (§3, eq. 6–12)
+#
+# **Learning goals**
+# 1. Compute the attract vector P_h→P_g (eq. 6), the repel vector (eq. 7–9), their resultant (eq. 10) and the step (eq. 11–12).
+# 2. See why the printed repel vector **cannot steer**: it always points straight back along the attract vector.
+# 3. Use the corrected repel vector: along the obstacle's outward surface normal, weighted k_rep(ρ/D_a − 1).
+#
+# Symbols: P_h the end effector, P_g the goal, P_o the predicted contact point on an obstacle,
+# D_a = |P_h P_o| (eq. 9), ρ the influence distance, α the step size.
+
+# %%
+import numpy as np
+
+import cylplan
+from cylplan import vectors
+from cylplan.widgets import VectorExplorer
+
+# %% [markdown]
+# ## The printed field, on one concrete case
+# The paper finds P_o by walking along the line P_h→P_g (§4-2), so P_o lies **on** that line.
+# Then X_h − X_o = −D_a·û, exactly antiparallel to the attract vector, and the resultant
+# R = (D_hg − D_a)·û has the attract vector's direction (errata item 7).
+
+# %%
+# NBVAL_CHECK_OUTPUT
+p_h, p_g = np.array([-300.0, 300.0, 380.0]), np.array([-380.0, -330.0, 420.0])
+p_o = p_h + 0.3 * (p_g - p_h)                       # a contact on the way
+attract = vectors.attract(p_h, p_g)                  # eq. (6)
+repel = vectors.repel_paper(p_h, p_o, rho=300.0)     # eq. (7) gated by eq. (8)
+r = vectors.resultant(attract, [repel])              # eq. (10)
+cos = attract @ r / np.linalg.norm(attract) / np.linalg.norm(r)
+print("|repel| =", round(float(np.linalg.norm(repel)), 1), "mm")
+print("angle between the resultant and the attract vector:", round(float(np.degrees(np.arccos(min(1, cos)))), 6), "deg")
+
+# %% [markdown]
+# Eq. (11) as printed, P_h_new = α·R/|R|, is a displacement, not a point: it drops "+ P_h"
+# (errata item 10). Eq. (12) picks the step: α_near within ρ of an obstacle, α_far elsewhere.
+# The paper gives 0.2 and 1.2 with no unit; cylplan reads them as centimetres (2 and 12 mm).
+
+# %%
+# NBVAL_CHECK_OUTPUT
+print("printed eq. (11):", vectors.step_paper(r, 12.0).round(3))
+print("corrected:       ", vectors.step(p_h, r, 12.0).round(3))
+print("eq. (12):", vectors.step_size(np.array([40.0]), 60.0, 2.0, 12.0), "mm near,",
+      vectors.step_size(np.array([90.0]), 60.0, 2.0, 12.0), "mm far")
+
+# %% [markdown]
+# ## The corrected repel vector
+# Along the outward surface normal n at the predicted contact, with weight k_rep(ρ/D_a − 1):
+# zero at ρ, unbounded at contact. Unless the motion hits the cylinder dead centre, n has a
+# component across the line of motion, and the step slides around the obstacle.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+print("weights at D_a = 60, 30, 10, 2 mm:", vectors.repel_weight(np.array([60.0, 30, 10, 2]), rho=60.0, k_rep=1.0))
+
+# %% [markdown]
+# ## Both fields at one point of a real scene
+# `cylplan.field_at` runs exactly one planner step and returns its record.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)], start=p_h, goal=p_g)
+for mode in ("paper", "corrected"):
+    rec = cylplan.field_at(scene, p_h, params=cylplan.PlannerParams(mode=mode, rho=300.0))
+    a, res = rec.attract / np.linalg.norm(rec.attract), rec.resultant / np.linalg.norm(rec.resultant)
+    print(f"{mode:9s}: {len(rec.repels)} repel vector(s), the step turns {np.degrees(np.arccos(min(1, a @ res))):.2f} deg")
+
+# %% [markdown]
+# ## Explore
+# Move the end effector, the goal and the obstacle; switch between the printed and the
+# corrected field. Green: attract; red: repel; black: resultant. Raise ρ to make the printed
+# repel vector appear, and watch the readout: its resultant never turns.
+
+# %%
+VectorExplorer(p_h=(-300, 300, 380), obstacle=(-340.0, 20.0, 50.0, 500.0))

@@ -1,0 +1,100 @@
+# %% [markdown]
+# # 07 · The off-line path mode, end to end (§6)
+#
+# **Learning goals**
+# 1. Run the whole planner and read what it reports: a status, the path, the joint sets, the trace.
+# 2. Scrub through the trace step by step: vectors, cone, events.
+# 3. Edit a scene and watch the path replan.
+# 4. Meet a local minimum (which the paper says cannot happen) and its escape.
+
+# %%
+import numpy as np
+import matplotlib.pyplot as plt
+
+import cylplan
+from cylplan.viz.figures import heights_figure, top_view
+from cylplan.widgets import SceneEditor, StepExplorer
+
+scene = cylplan.Scene.example("paper-six-obstacles")
+
+# %% [markdown]
+# ## One plan
+# Every parameter lives in `PlannerParams`, with its unit; the defaults:
+
+# %%
+# NBVAL_CHECK_OUTPUT
+params = cylplan.PlannerParams()
+print(f"rho = {params.rho} mm, alpha = {params.alpha_near}/{params.alpha_far} mm, F = {params.arm_margin} mm, "
+      f"F_ee = {params.ee_margin} mm, u = {params.q2_step} mm, gamma_h = {np.degrees(params.cone_half_angle):.0f} deg")
+result = cylplan.plan(scene, params=params, seed=0)
+print("status:", result.status.value, "| steps:", result.steps, "| points:", len(result.points))
+print("events:", sorted({e.split(':')[0] for _, e in result.events}))
+print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
+
+# %% [markdown]
+# The statuses: **reached**; **local_minimum** (progress stalled and no escape worked);
+# **arm_blocked** (no q2 height clears the arm); **no_virtual_goal** (the line leaves W and no
+# proper V_g exists); **step_limit**; and **collided**, which only the paper's own pipeline can
+# return. The planner always ends with one of them.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+short = cylplan.plan(scene, params=params.replace(max_steps=20))
+print("with max_steps = 20:", short.status.value, "-", short.message)
+
+# %% [markdown]
+# ## Step by step
+# Drag the step slider or press play: the arm, the attract (green), repel (red) and resultant
+# (black) vectors, and the step's events.
+
+# %%
+StepExplorer(scene, result)
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+top_view(scene, result, ax=axes[0])
+heights_figure(scene, result, ax=axes[1])
+plt.show()
+
+# %% [markdown]
+# ## Edit the scene
+# Pick an obstacle and move it, or move the goal: the path is replanned and redrawn at once
+# (tens of milliseconds). An invalid scene, say an obstacle on the start, is refused with the
+# reason, and the last valid one stays.
+
+# %%
+SceneEditor(scene)
+
+# %% [markdown]
+# ## A local minimum, and the escape
+# The paper claims its vector method has no local minima (errata item 29). In `trap-near-core`
+# an obstacle hugging the inner workspace boundary pins the end effector against the core. The
+# plain field stalls; cylplan's escape picks a waypoint around the blocking cylinder (or over it,
+# or at random nearby), reachable in a proven-clear straight line, and carries on.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+trap = cylplan.Scene.example("trap-near-core")
+plain = cylplan.plan(trap, params=params.replace(escape=False), seed=0)
+escaped = cylplan.plan(trap, params=params, seed=0)
+print("without escape:", plain.status.value)
+print("with escape:   ", escaped.status.value, "after", escaped.escapes, "escape waypoint(s); verify",
+      "clean" if cylplan.verify(escaped, trap).ok else "PROBLEMS")
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(12, 6))
+top_view(trap, plain, ax=axes[0], title="trap-near-core, no escape")
+top_view(trap, escaped, ax=axes[1], title="trap-near-core, with escape")
+plt.show()
+
+# %% [markdown]
+# ## And the paper's pipeline?
+# `mode="paper"` runs the printed equations with only the unavoidable fixes. Its path runs
+# through obstacles; `verify` says where.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+paper = cylplan.plan(scene, params=params.replace(mode="paper"))
+report = cylplan.verify(paper, scene)
+print("paper mode:", paper.status.value, "| first colliding joint set:", report.first_collision,
+      f"| deepest overlap {-report.min_clearance:.1f} mm")
