@@ -6,6 +6,7 @@ import cylplan
 from cylplan.viz import meshcat_scene as ms
 from cylplan.viz.state import pack
 from cylplan.viz.widget import Viewer
+from cylplan.widgets import SceneEditor
 
 from common import best_time, row
 
@@ -32,7 +33,21 @@ def main() -> dict:
     print(row("arm pose: Viewer.pose", pose_time, bare, unit="ms", scale=1e3))
     print(row("full redraw with path: bare packing [baseline]", bare_redraw, unit="ms", scale=1e3))
     print(row("full redraw with path: Viewer.show_scene", redraw, bare_redraw, unit="ms", scale=1e3))
-    return {"pose_ms": pose_time * 1e3, "redraw_ms": redraw * 1e3}
+    out = {"pose_ms": pose_time * 1e3, "redraw_ms": redraw * 1e3}
+    print("SceneEditor: one slider change, replanned and redrawn (baseline: cylplan.plan alone on the same scene):")
+    for name in ("paper-six-obstacles", "paper-virtual-goal"):
+        editor = SceneEditor(cylplan.Scene.example(name))
+        moves = iter(range(10**9))
+
+        def change():
+            editor.x.value = editor.x.value + (5.0 if next(moves) % 2 else -5.0)
+
+        changed = best_time(change, number=6)
+        alone = best_time(lambda: cylplan.plan(editor.scene), number=6)
+        print(row(f"{name}: plan alone [baseline]", alone, unit="ms", scale=1e3))
+        print(row(f"{name}: slider change", changed, alone, unit="ms", scale=1e3))
+        out[f"editor_{name}_ms"] = changed * 1e3
+    return out
 
 
 if __name__ == "__main__":
