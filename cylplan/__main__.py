@@ -1,4 +1,4 @@
-"""Command line: ``python -m cylplan plan|verify|demo|examples``.
+"""Command line: ``python -m cylplan plan|verify|demo|emulator|examples``.
 
 Bad input prints the typed error's message (which names the field and the
 fix) and exits with code 2, without a traceback.
@@ -108,12 +108,19 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="demo")
     d.add_argument("--seed", type=int, default=0)
     d.set_defaults(run=cmd_demo)
+    sub.add_parser("emulator", add_help=False,
+                   help="a controller that speaks the hardware protocol (--tcp PORT | --pty; --help for options)")
     e = sub.add_parser("examples", help="list the shipped scenes")
     e.set_defaults(run=cmd_examples)
     return parser
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["emulator"]:
+        from .hardware import emulator
+
+        return emulator.main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)

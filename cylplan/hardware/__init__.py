@@ -1,0 +1,9 @@
+"""§6 The real mode: the controller protocol, serial and TCP links, and a device emulator.
+
+``connect(url)`` opens a link; ``link.stream(plan.joints, rate_hz=50)`` feeds the
+joint sets to the controller one by one, each acknowledged before the next.
+"""
+
+from .link import Link, StreamRun, check_stream, connect, resample, start_emulator
+
+__all__ = ["Link", "StreamRun", "check_stream", "connect", "resample", "start_emulator"]
