@@ -356,6 +356,8 @@ def _progress(progress, total: int):
     """A progress callback: an ipywidgets bar in a notebook, text on stderr elsewhere, or nothing."""
     if progress is False or total <= 0:
         return lambda done: None
+    if callable(progress):
+        return progress
     try:
         from IPython import get_ipython
 

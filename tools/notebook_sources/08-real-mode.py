@@ -1,0 +1,83 @@
+# %% [markdown]
+# # 08 · Real mode: streaming the joint sets to a controller (§6)
+#
+# **Learning goals**
+# 1. Send a planned path to an arm's controller, one joint set at a time, each acknowledged before the next.
+# 2. Read commanded against measured joints.
+# 3. Know what to check before a real arm moves.
+#
+# In the paper's real mode "each saved set is sequentially fed as command signals into the
+# control system" (joint actuators, optical sensors, a PC). cylplan speaks a small line
+# protocol (`cylplan/hardware/PROTOCOL.md`) that an Arduino-class board can implement: framed
+# ASCII lines with a CRC, sequence numbers, acknowledgements, a joint-limit query, e-stop and
+# resume. By default this notebook talks to the **emulator**, a separate process that behaves
+# like the paper's controller (first-order servo per joint, quantised encoders).
+
+# %%
+import cylplan
+from cylplan.widgets import HardwareCell
+
+scene = cylplan.Scene.example("paper-six-obstacles")
+result = cylplan.plan(scene, seed=0)
+
+# %% [markdown]
+# ## Where the arm is
+# Change this one line for a real arm: a serial port such as `"/dev/ttyUSB0"`, or a networked
+# controller such as `"socket://192.168.1.20:5000"`. On JupyterHub, Binder or any cloud kernel
+# the kernel's machine has no USB port of yours: only a **networked** controller (`socket://…`)
+# is reachable from there.
+
+# %%
+URL = "cylplan://emulator"
+
+# %% [markdown]
+# ## Before a real arm moves
+# - The workspace is clear of people and of anything the scene file does not list.
+# - The scene's obstacles are where the file says, in the arm's own frame (x, y from the column's axis, mm).
+# - The e-stop is within reach; the **E-stop** button below also works while the arm moves.
+# - The controller's joint limits (`LIM`) match the arm; cylplan refuses any set outside them, and any step
+#   faster than the joint speed limits, before sending anything.
+#
+# Until the box is ticked, **Stream** is a dry run: it connects, checks every set, and sends nothing.
+
+# %%
+cell = HardwareCell(result, URL, rate_hz=100)
+cell
+
+# %% [markdown]
+# A dry run first:
+
+# %%
+# NBVAL_CHECK_OUTPUT
+cell.start()
+print("sent anything:", cell.run is not None)
+print("sets ready:", len(cell.sets), "(the plan resampled so no joint exceeds its speed limit at 100 Hz)")
+
+# %% [markdown]
+# With the emulator nothing real moves, so the box is ticked here; with a real arm, tick it yourself.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+if URL.startswith("cylplan://emulator"):
+    cell.workspace_clear.value = True
+run = cell.start(wait=True)
+print("status:", run.status, "| acknowledged:", run.acknowledged, "of", len(cell.sets))
+
+# %%
+cell.figure()
+
+# %% [markdown]
+# The measured joints (the emulator's encoders) lag the commands by the servo's time constant
+# and are quantised to 0.01° and 0.01 mm.
+#
+# **From Python** the same is three lines:
+# ```python
+# from cylplan.hardware import connect, resample
+# with connect("socket://192.168.1.20:5000") as link:
+#     run = link.stream(resample(result.joints, link.max_speed, 50), rate_hz=50)
+# ```
+# A lost link raises `cylplan.HardwareError` naming the last acknowledged set;
+# `link.stream(joints, start=that + 1)` resumes without executing any set twice.
+
+# %%
+cell.close()
