@@ -32,6 +32,15 @@ def _readout() -> widgets.HTML:
     return widgets.HTML(layout=widgets.Layout(width="100%"))
 
 
+def _assemble(explorer, viewer, controls) -> None:
+    """Lay out viewer, controls and readout, and redraw whenever a control moves."""
+    explorer.viewer, explorer.readout = viewer, _readout()
+    for control in controls:
+        control.observe(explorer._changed, "value")
+    widgets.VBox.__init__(explorer, [viewer, *controls, explorer.readout])
+    explorer._changed()
+
+
 def _table(rows) -> str:
     cells = "".join(f"<tr><td style='padding-right:1em'>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>"
                     for k, v in rows)
@@ -52,12 +61,7 @@ class TeachPendant(widgets.VBox):
             "q3": _slider("q3 (mm)", q[2], *limits[2], 1.0),
             "q4": _slider("q4 (deg)", to_degrees(q[3]), *to_degrees(limits[3]), 1.0),
         }
-        self.viewer = Viewer(scene, q=q, height=height)
-        self.readout = _readout()
-        for s in self.sliders.values():
-            s.observe(self._changed, "value")
-        super().__init__([self.viewer, *self.sliders.values(), self.readout])
-        self._changed()
+        _assemble(self, Viewer(scene, q=q, height=height), list(self.sliders.values()))
 
     @property
     def q(self) -> np.ndarray:
@@ -89,12 +93,7 @@ class WorkspaceProbe(widgets.VBox):
             "y": _slider("y (mm)", point[1], -b.r_outer - 50, b.r_outer + 50, 1.0),
             "z": _slider("z (mm)", point[2], b.z_min - 60, b.z_max + 60, 1.0),
         }
-        self.viewer = Viewer(scene, height=height)
-        self.readout = _readout()
-        for s in self.sliders.values():
-            s.observe(self._changed, "value")
-        super().__init__([self.viewer, *self.sliders.values(), self.readout])
-        self._changed()
+        _assemble(self, Viewer(scene, height=height), list(self.sliders.values()))
 
     @property
     def point(self) -> np.ndarray:

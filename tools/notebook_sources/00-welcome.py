@@ -95,5 +95,5 @@ print("collides:", paper_report.collision, "| first colliding set:", paper_repor
 # | 09-errata | all | every correction, printed beside the fix |
 # | 10-benchmarks | | how fast, measured |
 #
-# 08-real-mode and 10-benchmarks arrive with their own work; every library function the
-# notebooks use names, in its docstring, the equation it implements.
+# 10-benchmarks arrives with its own work; every library function the notebooks use
+# names, in its docstring, the equation it implements.
