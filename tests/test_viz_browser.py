@@ -85,3 +85,13 @@ def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path):
         shot = page.screenshot(path=str(tmp_path / "jupyterlab-viewer.png"))
         if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):  # refreshes the README's picture
             (DOCS / "viewer-jupyterlab.png").write_bytes(shot)
+        # Saved, then reloaded: the page makes a new view of the same live widget, which must
+        # be sent the whole scene again (the saved notebook holds only the widget's id).
+        page.keyboard.press("Control+s")
+        time.sleep(1.5)
+        page.reload()
+        page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
+        time.sleep(1.5)
+        again = _canvas_shot(page)
+        assert obstacle_red_fraction(again) > 0.002, "after a reload the viewer was empty: no replay"
+        assert changed_fraction(after, again) < 0.02, "after a reload the viewer shows another scene"
