@@ -299,7 +299,7 @@ class HardwareCell(widgets.VBox):
         self._lock = threading.Lock()
         self.buttons["Stream"].on_click(lambda _b: self.start())
         self.buttons["Pause"].on_click(lambda _b: self.link and self.link.pause())
-        self.buttons["Resume"].on_click(lambda _b: self.link and self.link.unpause())
+        self.buttons["Resume"].on_click(lambda _b: self.link and self.link.resume())
         self.buttons["Stop"].on_click(lambda _b: self.link and self.link.stop())
         self.buttons["E-stop"].on_click(lambda _b: self.estop())
         super().__init__([self.workspace_clear, widgets.HBox(list(self.buttons.values())), self.progress, self.readout])
@@ -343,7 +343,7 @@ class HardwareCell(widgets.VBox):
     def _stream(self) -> None:
         try:
             if self.link.estopped_on_device():
-                self.link.resume()
+                self.link.clear_estop()
             self.link.approach(self.sets[0], rate_hz=self.rate_hz, progress=False)
             self.run = self.link.stream(self.sets, rate_hz=self.rate_hz,
                                         progress=lambda done: done is not None and setattr(self.progress, "value", done))

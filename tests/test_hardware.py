@@ -137,7 +137,7 @@ def test_estop_takes_effect_within_one_frame_period(emulator):
         assert link.status()["state"] == "estopped"
         with pytest.raises(cylplan.HardwareError, match="e-stopped"):
             link.stream(q, rate_hz=rate, progress=False)
-        link.resume()
+        link.clear_estop()
         assert link.status()["state"] != "estopped"
     lines = log.read_text().splitlines()
     stopped_at = float(next(line for line in lines if line.startswith("estop")).split()[1])
@@ -145,6 +145,32 @@ def test_estop_takes_effect_within_one_frame_period(emulator):
     after = lines[lines.index(next(line for line in lines if line.startswith("estop"))) + 1:]
     assert not [line for line in after if line.startswith("set ")]  # nothing executed after the e-stop
     assert executed(log)[-1] <= run.last_acknowledged + 1
+
+
+def test_pause_resume_and_stop(emulator):
+    url, log = emulator("tcp")
+    q = trajectory(300)
+    with connect(url) as link:
+        results = {}
+        streamer = threading.Thread(target=lambda: results.setdefault("run", link.stream(q, rate_hz=200, progress=False)))
+        streamer.start()
+        time.sleep(0.3)
+        link.pause()
+        time.sleep(0.1)
+        paused_at = len(executed(log))
+        time.sleep(0.4)
+        assert len(executed(log)) == paused_at and 0 < paused_at < 300  # nothing moves while paused
+        link.resume()
+        streamer.join(timeout=10)
+        assert results["run"].status == "completed" and executed(log) == list(range(300))
+        results.clear()
+        streamer = threading.Thread(target=lambda: results.setdefault("run", link.stream(q, rate_hz=200, progress=False)))
+        streamer.start()
+        time.sleep(0.3)
+        link.stop()
+        streamer.join(timeout=10)
+        run = results["run"]
+        assert run.status == "stopped" and 0 < run.last_acknowledged < 299
 
 
 # ------------------------------------------------------------------ safety

@@ -224,15 +224,16 @@ class Link:
         if not self._streaming:
             self.request("EST")
 
-    def resume(self) -> None:
-        """Clear an e-stop on the controller (the stream must be started again)."""
+    def clear_estop(self) -> None:
+        """Clear an e-stop on the controller (RES); the stream must then be started again."""
         self._estop.clear()
         self.request("RES")
 
     def pause(self) -> None:
         self._pause.set()
 
-    def unpause(self) -> None:
+    def resume(self) -> None:
+        """Continue a paused stream."""
         self._pause.clear()
 
     def stop(self) -> None:
@@ -255,7 +256,7 @@ class Link:
         start = self._begin(q, start, run)
         bar = _progress(progress, len(q) - start)
         if self.estopped_on_device():
-            raise HardwareError("the controller is e-stopped: call link.resume() first", run.last_acknowledged)
+            raise HardwareError("the controller is e-stopped: call link.clear_estop() first", run.last_acknowledged)
         self._streaming = True
         began = time.monotonic()
         try:
