@@ -131,9 +131,10 @@ def copy_without_outputs(source: pathlib.Path, target_dir: pathlib.Path) -> str:
     return source.name
 
 
-def open_and_run(page, url: str, token: str, notebook: str) -> None:
-    """Open a notebook in JupyterLab, wait for its kernel, and run all cells."""
-    page.goto(f"{url}/lab/tree/{notebook}?reset&token={token}")
+def open_and_run(page, url: str, token: str, notebook: str, ui: str = "lab") -> None:
+    """Open a notebook in JupyterLab (``ui="lab"``) or Notebook 7 (``ui="notebook"``), wait for its kernel, run all cells."""
+    page.goto(f"{url}/lab/tree/{notebook}?reset&token={token}" if ui == "lab"
+              else f"{url}/notebooks/{notebook}?token={token}")
     page.wait_for_selector(".jp-Notebook", timeout=60_000)
     page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
     accept_kernel_dialog(page)
@@ -152,6 +153,15 @@ def slider_handle(page, label: str):
     """The handle of the ipywidgets slider whose description is ``label``."""
     slider = page.locator(".widget-slider", has=page.locator(".widget-label", has_text=label)).first
     return slider.locator(".noUi-handle, .ui-slider-handle").first
+
+
+def click_slider(page, label: str, fraction: float) -> None:
+    """Click the track of the slider labelled ``label`` at ``fraction`` of its length: the value jumps there."""
+    handle = slider_handle(page, label)
+    handle.scroll_into_view_if_needed()
+    track = handle.locator("xpath=ancestor::*[contains(@class, 'noUi-target') or contains(@class, 'slider')][1]")
+    box = track.bounding_box()
+    page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
 
 
 def run_all_cells(page, tries: int = 5) -> None:

@@ -5,7 +5,7 @@ import time
 
 import numpy as np
 
-from .browser import browser, copy_without_outputs, jupyter_lab, open_and_run, pixels, slider_handle
+from .browser import browser, click_slider, copy_without_outputs, jupyter_lab, open_and_run, pixels
 
 NOTEBOOKS = pathlib.Path(__file__).resolve().parent.parent / "notebooks"
 
@@ -34,10 +34,7 @@ def test_planner_notebook_scene_editor_replans_in_the_page(tmp_path):
                        ".map(td => td.nextElementSibling.textContent).pop()")
         length_before = page.evaluate(path_length)
         assert length_before and length_before.endswith("mm")
-        handle = slider_handle(page, "goal y")
-        track = handle.locator("xpath=ancestor::*[contains(@class, 'noUi-target') or contains(@class, 'slider')][1]")
-        box = track.bounding_box()
-        page.mouse.click(box["x"] + 0.45 * box["width"], box["y"] + box["height"] / 2)  # the goal jumps across
+        click_slider(page, "goal y", 0.45)  # the goal jumps across
         time.sleep(3.0)
         after_png = canvas.screenshot(path=str(tmp_path / "after.png"))
         after = pixels(after_png)

@@ -10,7 +10,7 @@ import pytest
 import cylplan
 from cylplan.viz.html import plan_html
 
-from .browser import browser, changed_fraction, jupyter_lab, obstacle_red_fraction, open_and_run, pixels, slider_handle
+from .browser import browser, changed_fraction, click_slider, jupyter_lab, obstacle_red_fraction, open_and_run, pixels
 
 
 @pytest.fixture(scope="module")
@@ -64,26 +64,24 @@ def _canvas_shot(page):
     return pixels(canvas.screenshot())
 
 
-def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path):
+@pytest.mark.parametrize("ui", ["lab", "notebook"])
+def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, ui):
     nb = nbformat.v4.new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
     nbformat.write(nb, tmp_path / "viewer.ipynb")
     with jupyter_lab(tmp_path) as (url, token), browser(1200, 900) as page:
-        open_and_run(page, url, token, "viewer.ipynb")
+        open_and_run(page, url, token, "viewer.ipynb", ui=ui)
         page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
         time.sleep(1.5)
         before = _canvas_shot(page)
         assert obstacle_red_fraction(before) > 0.002, "the viewer's canvas does not show the obstacles"
-        handle = slider_handle(page, "q1")
-        handle.click()
-        for _ in range(8):
-            page.keyboard.press("ArrowRight")
+        click_slider(page, "q1", 0.8)  # q1 jumps from 48 to about 150 degrees
         time.sleep(2.0)
         after = _canvas_shot(page)
         assert changed_fraction(before, after) > 0.001, "moving the q1 slider did not move the rendered arm"
         shot = page.screenshot(path=str(tmp_path / "jupyterlab-viewer.png"))
-        if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):  # refreshes the README's picture
+        if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS") and ui == "lab":  # refreshes the README's picture
             (DOCS / "viewer-jupyterlab.png").write_bytes(shot)
         # Saved, then reloaded: the page makes a new view of the same live widget, which must
         # be sent the whole scene again (the saved notebook holds only the widget's id).
