@@ -40,7 +40,7 @@ import numpy as np
 
 from . import collision, vectors, virtual_goal
 from .arm import Arm
-from .errors import ParameterError
+from .errors import FieldError, ParameterError
 from .joints import exact_joint_solve
 from .obstacles import contains
 from .scene import Scene
@@ -171,8 +171,6 @@ class Plan:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
-        from .errors import FieldError
-
         try:
             status = Status(data["status"])
             points = np.asarray(data["points"], dtype=float).reshape(-1, 3)
@@ -195,8 +193,6 @@ class Plan:
 
     @classmethod
     def load(cls, path) -> "Plan":
-        from .errors import FieldError
-
         try:
             data = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
