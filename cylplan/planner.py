@@ -123,7 +123,7 @@ class StepRecord:
     repels: tuple               #: ((obstacle index, vector), …) eq. (7)/(8) or the corrected normal
     resultant: np.ndarray       #: eq. (10)
     alpha: float                #: eq. (12)
-    selected: tuple             #: obstacle indices inside the cone (eq. 22)
+    selected: tuple             #: obstacle indices inside the cone (eq. 22); corrected mode: among those within rho + F_ee
     events: tuple = ()          #: "arm collision with obstacle 3: q2 +6u", "virtual goal set", "stall", …
 
 
@@ -322,8 +322,13 @@ class _Run:
         unit = (d[0] / distance, d[1] / distance, d[2] / distance)
         selected, repels, contacts = [], [], []
         rx, ry, rz = unit  # resultant R (eq. 10), starting from the unit attract vector
+        reach = p.rho + p.ee_margin  # an obstacle farther than this can neither repel nor shorten the step
+        nearest = math.inf
         for i, row in enumerate(self.rows):
-            if not collision.cone_one(a, d, row, p.cone_half_angle, p.ee_margin):  # eq. (22), corrected
+            gap_xy = math.hypot(a[0] - row[0], a[1] - row[1]) - row[2]
+            gap = math.hypot(gap_xy, a[2] - row[3]) if gap_xy > 0 and a[2] > row[3] else max(gap_xy, a[2] - row[3], 0.0)
+            nearest = min(nearest, gap)
+            if gap > reach or not collision.cone_one(a, d, row, p.cone_half_angle, p.ee_margin):  # eq. (22)
                 continue
             selected.append(i)
             entry = collision.entry_one(a, d, row, p.ee_margin, p.ee_margin)  # eq. (15)-(17), exact
@@ -336,7 +341,7 @@ class _Run:
                 w = p.k_rep * (p.rho / max(d_a, 1e-9) - 1.0)
                 repels.append((i, np.array([w * normal[0], w * normal[1], w * normal[2]])))
                 rx, ry, rz = rx + w * normal[0], ry + w * normal[1], rz + w * normal[2]
-        nearest = min(contacts + [self._nearest_surface(a)])
+        nearest = min(contacts + [nearest])
         alpha = p.alpha_near if nearest <= p.rho else p.alpha_far  # eq. (12)
         resultant = np.array([rx, ry, rz])
         self._record(p_h, target, np.array(unit), tuple(repels), resultant, alpha, selected, [])
@@ -429,14 +434,6 @@ class _Run:
                 point = (x + radius, y, point[2])
             point = self._saturate(point)
         return None if any(_inside(point, row, margin) for row in self.rows) else point
-
-    def _nearest_surface(self, a) -> float:
-        """Distance from P_h to the nearest obstacle surface (top view and height gaps combined)."""
-        best = math.inf
-        for x, y, radius, height in self.rows:
-            gap_xy = max(math.hypot(a[0] - x, a[1] - y) - radius, 0.0)
-            best = min(best, math.hypot(gap_xy, max(a[2] - height, 0.0)))
-        return best
 
     # ---------------------------------------------------------- paper step
     def _paper_step(self, target) -> str:
