@@ -49,3 +49,35 @@ def test_unattempted_and_crashing_functions_are_reported_not_raised():
     assert not feedback.attempted and "not attempted yet" in str(feedback)
     crash = check_fk(lambda q, arm: 1 / 0)
     assert crash.attempted and "ZeroDivisionError" in crash.message
+
+
+def test_workspace_checker_catches_the_missing_sector():
+    from cylplan.lessons import check_in_workspace
+
+    assert check_in_workspace(lambda p, arm: bool(arm.in_workspace(p))).passed
+    b = cylplan.Arm().workspace_bounds()
+
+    def bands_only(p, arm):
+        r = np.hypot(p[0], p[1])
+        return b.r_inner <= r <= b.r_outer and b.z_min <= p[2] <= b.z_max
+    assert not check_in_workspace(bands_only).passed
+
+
+def test_arm_checker_catches_the_printed_height():
+    from cylplan.collision import body_hits
+    from cylplan.lessons import check_arm_hits
+
+    assert check_arm_hits(lambda q, arm, c: bool(body_hits(arm, q, np.array([c]), 0, 0, 0)[0])).passed
+
+    def wrong_height(q, arm, c):  # the paper's eq. (20): the arm taken at z_h
+        shifted = (c[0], c[1], c[2], c[3] + arm.a3)
+        return bool(body_hits(arm, q, np.array([shifted]), 0, 0, 0)[0])
+    assert not check_arm_hits(wrong_height).passed
+
+
+def test_line_checker_catches_end_points_only():
+    from cylplan.lessons import check_line_in_workspace
+    from cylplan.virtual_goal import segment_in_workspace
+
+    assert check_line_in_workspace(lambda a, b, arm: segment_in_workspace(arm, a, b)).passed
+    assert not check_line_in_workspace(lambda a, b, arm: bool(arm.in_workspace(a) and arm.in_workspace(b))).passed

@@ -6,6 +6,8 @@ case where it does not, with the expected and the received values. A function
 that still raises ``NotImplementedError`` is reported as not attempted.
 """
 
-from .checks import Feedback, check_fk, check_ik, check_segment_hits, check_step
+from .checks import (Feedback, check_arm_hits, check_fk, check_ik, check_in_workspace, check_line_in_workspace,
+                     check_segment_hits, check_step)
 
-__all__ = ["Feedback", "check_fk", "check_ik", "check_segment_hits", "check_step"]
+__all__ = ["Feedback", "check_arm_hits", "check_fk", "check_ik", "check_in_workspace", "check_line_in_workspace",
+           "check_segment_hits", "check_step"]

@@ -111,3 +111,55 @@ def check_segment_hits(student_hits, cases: int = 400, seed: int = 0) -> Feedbac
     def compare(got, want):
         return bool(got) == want, "the segment " + ("does" if want else "does not") + " meet the cylinder"
     return _run("segment against cylinder, eq. (15)-(17) done exactly", inputs, student_hits, expected, compare)
+
+
+def _boolean(what: str):
+    def compare(got, want):
+        return bool(got) == bool(want), f"the answer is {bool(want)}: {what}"
+    return compare
+
+
+def check_in_workspace(student_inside, arm: Arm | None = None, cases: int = 2000, seed: int = 0) -> Feedback:
+    """Exercise: ``student_inside(p, arm) -> bool``: can the end effector reach p? (§2-2)"""
+    arm = arm or Arm()
+    rng = np.random.default_rng(seed)
+    b = arm.workspace_bounds()
+    points = np.column_stack([rng.uniform(-750, 750, cases), rng.uniform(-750, 750, cases),
+                              rng.uniform(b.z_min - 40, b.z_max + 40, cases)])
+    inputs = [(p, arm) for p in points]
+    return _run("is the point in the workspace", inputs, student_inside, lambda p, a: bool(a.in_workspace(p)),
+                _boolean("mind the radial band, the height band and the q1 sector"))
+
+
+def check_arm_hits(student_hits, arm: Arm | None = None, cases: int = 1000, seed: int = 0) -> Feedback:
+    """Exercise: ``student_hits(q, arm, cylinder) -> bool``: does the arm body at q touch the cylinder? (§4-3)"""
+    from ..collision import body_hits
+
+    arm = arm or Arm()
+    rng = np.random.default_rng(seed)
+    inputs = []
+    for q in _random_joints(arm, rng, cases):
+        p_h = arm.fk(q)
+        t = float(rng.uniform(0.2, 1.1))  # somewhere along the arm's top view, or just beyond the hand
+        x, y = arm.a2 * np.cos(q[0]) + t * (p_h[0] - arm.a2 * np.cos(q[0])), arm.a2 * np.sin(q[0]) + t * (p_h[1] - arm.a2 * np.sin(q[0]))
+        cylinder = (float(x + rng.normal(0, 40)), float(y + rng.normal(0, 40)), float(rng.uniform(20, 60)),
+                    float(rng.uniform(150, 650)))
+        inputs.append((q, arm, cylinder))
+
+    def expected(q, a, cylinder):
+        return bool(body_hits(a, q, np.array([cylinder]), 0.0, 0.0, 0.0)[0])
+    return _run("the arm body against a cylinder", inputs, student_hits, expected,
+                _boolean("the arm runs at z_h + a3, from P_o2 to P_rh; the gripper drops a3 to P_h"))
+
+
+def check_line_in_workspace(student_line_inside, arm: Arm | None = None, cases: int = 400, seed: int = 0) -> Feedback:
+    """Exercise: ``student_line_inside(a, b, arm) -> bool``: does the whole segment a→b stay in W? (§4-4)"""
+    from ..virtual_goal import segment_in_workspace
+
+    arm = arm or Arm()
+    rng = np.random.default_rng(seed)
+    ends = arm.fk(_random_joints(arm, rng, 2 * cases)).reshape(cases, 2, 3)
+    inputs = [(a, b, arm) for a, b in ends]
+    return _run("is the straight line inside the workspace", inputs, student_line_inside,
+                lambda a, b, arm_: segment_in_workspace(arm_, a, b),
+                _boolean("the line may dip into the core between its ends"))
