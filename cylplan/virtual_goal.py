@@ -73,6 +73,17 @@ def segment_in_workspace(arm: Arm, p_a, p_b, spacing: float = 2.0) -> bool:
     return bool(arm.in_workspace(line_points(p_a, p_b, np.linspace(0.0, 1.0, n))).all())
 
 
+def clears_core(arm: Arm, p_a, p_b) -> np.ndarray:
+    """Vectorised first half of ``segment_in_workspace``: does each top-view segment a→b keep out of the core?"""
+    p_a, p_b = np.broadcast_arrays(np.asarray(p_a, dtype=float), np.asarray(p_b, dtype=float))
+    d = p_b[..., :2] - p_a[..., :2]
+    length_sq = (d * d).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(length_sq > 0, -(p_a[..., :2] * d).sum(axis=-1) / length_sq, 0.0)
+    closest = p_a[..., :2] + np.clip(t, 0.0, 1.0)[..., None] * d
+    return np.hypot(closest[..., 0], closest[..., 1]) >= arm.workspace_bounds().r_inner - 1e-6
+
+
 def is_proper_paper(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, v_g) -> bool:
     """Eq. (26) as printed: both lines pass the r_ib test and V_g is outside every obstacle."""
     outside = not obs.contains(obstacle_array, v_g).any() if len(obstacle_array) else True
@@ -142,7 +153,13 @@ def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: np.ra
             b = boundary_point(arm, m, direction)
             if b is None:
                 continue
-            for v_g in line_points(m, b, t_values):
+            candidates = line_points(m, b, t_values)
+            if not paper:  # cheap vectorised tests first; is_proper below still decides
+                keep = arm.in_workspace(candidates) & clears_core(arm, p_h, candidates) & clears_core(arm, candidates, p_g)
+                if len(obstacle_array):
+                    keep &= ~body_hits(arm, arm.ik(candidates, check=False), obstacle_array, *margins).any(axis=-1)
+                candidates = candidates[keep]
+            for v_g in candidates:
                 proper = (is_proper_paper(arm, obstacle_array, p_h, p_g, v_g) if paper
                           else is_proper(arm, obstacle_array, p_h, p_g, v_g, margins))
                 if proper:

@@ -64,3 +64,12 @@ def test_boundary_point_is_on_the_outer_circle():
     b = vg.boundary_point(ARM, [-200.0, 50.0, 300.0], [-1.0, 0.0, 0.0])
     assert abs(np.hypot(b[0], b[1]) - ARM.workspace_bounds().r_outer) < 1e-9
     assert b[1] == 50.0 and b[0] < -200 and b[2] == 300.0
+
+
+def test_vectorised_core_test_is_a_necessary_condition(rng):
+    q = rng.uniform(ARM.limits[:3, 0], ARM.limits[:3, 1], size=(300, 2, 3))
+    ends = ARM.fk(q)
+    fast = vg.clears_core(ARM, ends[:, 0], ends[:, 1])
+    exact = np.array([vg.segment_in_workspace(ARM, a, b) for a, b in ends])
+    assert not np.any(exact & ~fast)  # whatever the exact test passes, the fast one passes
+    assert (~fast).sum() > 20  # and it does reject core crossings
