@@ -274,20 +274,26 @@ def q2_escape(arm: Arm, q_now, q_next, obstacle_array: np.ndarray, u: float, rng
     q_now, q_next = np.asarray(q_now, dtype=float), np.asarray(q_next, dtype=float)
     low, high = arm.q2_limits
     count = int(math.ceil((high - low) / u))
-    steps = np.arange(1, count + 1)
     signs = np.where(rng.random(count) < 0.5, 1.0, -1.0)
-    deltas = np.column_stack([signs * steps * u, -signs * steps * u]).ravel()
-    lifted_now = np.repeat(q_now[None, :], len(deltas), axis=0)
-    lifted_next = np.repeat(q_next[None, :], len(deltas), axis=0)
-    lifted_now[:, 1] += deltas
-    lifted_next[:, 1] += deltas
-    ok = (lifted_now[:, 1] >= low) & (lifted_now[:, 1] <= high) & (lifted_next[:, 1] >= low) & (lifted_next[:, 1] <= high)
-    ok &= ~body_hits(arm, lifted_now, obstacle_array, *margins).any(axis=-1)
-    ok &= ~body_hits(arm, lifted_next, obstacle_array, *margins).any(axis=-1)
-    if not ok.any():
-        return None
-    first = int(np.argmax(ok))
-    return float(deltas[first]), int(steps[first // 2])
+    # Small moves usually suffice: test them first, in growing chunks, each chunk in one vectorised call.
+    for first, last in ((1, 8), (9, 32), (33, count)):
+        if first > count:
+            break
+        steps = np.arange(first, min(last, count) + 1)
+        chunk_signs = signs[steps - 1]
+        deltas = np.column_stack([chunk_signs * steps * u, -chunk_signs * steps * u]).ravel()
+        lifted_now = np.repeat(q_now[None, :], len(deltas), axis=0)
+        lifted_next = np.repeat(q_next[None, :], len(deltas), axis=0)
+        lifted_now[:, 1] += deltas
+        lifted_next[:, 1] += deltas
+        ok = ((lifted_now[:, 1] >= low) & (lifted_now[:, 1] <= high)
+              & (lifted_next[:, 1] >= low) & (lifted_next[:, 1] <= high))
+        ok &= ~body_hits(arm, lifted_now, obstacle_array, *margins).any(axis=-1)
+        ok &= ~body_hits(arm, lifted_next, obstacle_array, *margins).any(axis=-1)
+        if ok.any():
+            k = int(np.argmax(ok))
+            return float(deltas[k]), int(steps[k // 2])
+    return None
 
 
 def _angle(u, v) -> float:
