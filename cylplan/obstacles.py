@@ -32,6 +32,7 @@ class Cylinder:
         return np.array([self.x, self.y, 0.0])
 
     def as_row(self) -> np.ndarray:
+        """[x, y, radius, height] as a float array."""
         return np.array([self.x, self.y, self.radius, self.height], dtype=float)
 
     def contains(self, p, margin: float = 0.0, margin_z: float | None = None) -> np.ndarray:
@@ -39,6 +40,7 @@ class Cylinder:
         return contains(self.as_row()[None, :], p, margin, margin_z)[..., 0]
 
     def to_dict(self) -> dict:
+        """The scene file's obstacle object."""
         out = {"x": self.x, "y": self.y, "radius": self.radius, "height": self.height}
         if self.name:
             out["name"] = self.name

@@ -102,6 +102,7 @@ class PlannerParams:
             raise ParameterError("cone_half_angle", self.cone_half_angle, "must be at most pi radians")
 
     def replace(self, **changes) -> "PlannerParams":
+        """A copy with some parameters changed, validated again."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
         return PlannerParams(**values)
@@ -144,6 +145,7 @@ class Plan:
 
     @property
     def reached(self) -> bool:
+        """True when the path ends at the goal."""
         return self.status is Status.REACHED
 
     @property
@@ -171,6 +173,7 @@ class Plan:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
+        """A plan from PLAN.json's object; raises ``FieldError`` naming what is missing."""
         try:
             status = Status(data["status"])
             points = np.asarray(data["points"], dtype=float).reshape(-1, 3)
@@ -185,6 +188,7 @@ class Plan:
                    mode=str(data.get("mode", "corrected")), message=str(data.get("message", "")))
 
     def save(self, path) -> pathlib.Path:
+        """Write PLAN.json; the file is replaced whole or not at all."""
         path = pathlib.Path(path)
         partial = path.with_name(path.name + ".partial")
         partial.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
@@ -193,6 +197,7 @@ class Plan:
 
     @classmethod
     def load(cls, path) -> "Plan":
+        """Read a PLAN.json written by ``save`` or ``python -m cylplan plan --out``."""
         try:
             data = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
@@ -275,6 +280,7 @@ class _Run:
 
     # ------------------------------------------------------------ the loop
     def execute(self) -> tuple[Status, str]:
+        """The off-line path mode's loop (§6, Fig. 8): step, detect, escape, until a status."""
         start = self.scene.start
         self._append(start, self.arm.ik(start))
         self.targets = [(self.scene.goal, "goal")]

@@ -93,6 +93,7 @@ class Scene:
 
     # ------------------------------------------------------------------- JSON
     def to_dict(self) -> dict:
+        """The scene as the JSON object of ``scene.schema.json``."""
         out = {}
         if self.name:
             out["name"] = self.name
@@ -147,6 +148,7 @@ class Scene:
         return cls.loads(text)
 
     def dumps(self) -> str:
+        """The scene as JSON text."""
         return json.dumps(self.to_dict(), indent=2) + "\n"
 
     def save(self, path) -> pathlib.Path:

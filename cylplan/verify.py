@@ -35,6 +35,7 @@ class Report:
     samples: int                     #: configurations checked
 
     def summary(self) -> str:
+        """A short text report, one finding a line."""
         jump = self.max_joint_jump
         lines = [
             "clean" if self.ok else "PROBLEMS FOUND",
@@ -49,6 +50,7 @@ class Report:
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
+        """The report as a JSON-ready dict."""
         return {"ok": self.ok, "collision": self.collision, "first_collision": self.first_collision,
                 "min_clearance": self.min_clearance, "limit_violations": list(self.limit_violations),
                 "workspace_violations": list(self.workspace_violations),
