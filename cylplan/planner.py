@@ -290,8 +290,11 @@ class _Run:
         p = self.params
         while self.steps < p.max_steps:
             target, kind = self.targets[-1]
-            self.steps += 1
-            outcome = self._paper_step(target) if self.paper else self._corrected_step(target)
+            if self._distance_to_target() == 0.0:  # already there (start == goal, or a waypoint hit exactly)
+                outcome = "arrived"
+            else:
+                self.steps += 1
+                outcome = self._paper_step(target) if self.paper else self._corrected_step(target)
             if outcome == "arrived":
                 self.targets.pop()
                 if not self.targets:

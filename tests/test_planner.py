@@ -89,6 +89,25 @@ def test_arm_collisions_are_avoided_with_q2_and_logged():
     assert cylplan.verify(result, scene).ok
 
 
+def test_start_equal_to_goal_is_reached_at_once():
+    scene = cylplan.Scene(obstacles=[], start=(-300, 100, 300), goal=(-300, 100, 300))
+    for mode in ("corrected", "paper"):
+        result = cylplan.plan(scene, params=cylplan.PlannerParams(mode=mode))
+        assert result.status is Status.REACHED and len(result.points) == 1 and result.steps == 0
+
+
+def test_other_geometries_plan_clean_paths():
+    rng = np.random.default_rng(5)
+    for k in range(40):
+        arm = cylplan.Arm(d1=float(rng.uniform(150, 400)), a2=float(rng.uniform(-60, 60)),
+                          a3=float(rng.uniform(0, 150)), d4=float(rng.uniform(60, 250)))
+        scene = cylplan.random_scene(k, hard=bool(k % 2), arm=arm)
+        result = cylplan.plan(scene, seed=k)
+        report = cylplan.verify(result, scene)
+        assert not report.collision, (k, result.status)
+        assert result.status is not Status.COLLIDED
+
+
 def test_step_limit_status():
     scene = cylplan.Scene.example("paper-six-obstacles")
     result = cylplan.plan(scene, params=cylplan.PlannerParams(max_steps=5))
