@@ -174,12 +174,15 @@ class Plan:
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
         """A plan from PLAN.json's object; raises ``FieldError`` naming what is missing."""
+        for key in ("status", "points", "joints"):
+            if key not in data:
+                raise FieldError(key, None, "is required in PLAN.json")
         try:
             status = Status(data["status"])
-            points = np.asarray(data["points"], dtype=float).reshape(-1, 3)
-            joints = np.asarray(data["joints"], dtype=float).reshape(-1, 4)
-        except (KeyError, TypeError, ValueError) as error:
-            raise FieldError("(plan)", type(error).__name__, f"must have status, points (N,3) and joints (N,4): {error}") from None
+        except ValueError:
+            raise FieldError("status", data["status"], f"must be one of {[s.value for s in Status]}") from None
+        points = _array_of_rows(data["points"], 3, "points", "[x, y, z] in mm")
+        joints = _array_of_rows(data["joints"], 4, "joints", "[q1 rad, q2 mm, q3 mm, q4 rad]")
         if len(points) != len(joints):
             raise FieldError("joints", len(joints), f"must have one set per point ({len(points)} points)")
         return cls(status=status, points=points, joints=joints,
@@ -205,6 +208,19 @@ class Plan:
         if not isinstance(data, dict):
             raise FieldError("(plan file)", str(path), "must hold a JSON object")
         return cls.from_dict(data)
+
+
+def _array_of_rows(value, width: int, field_name: str, form: str) -> np.ndarray:
+    """A PLAN.json list of rows as an (N, width) float array, or a FieldError saying what is wrong."""
+    try:
+        rows = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise FieldError(field_name, str(value)[:60], f"must be a list of {form} rows of numbers") from None
+    if rows.size == 0:
+        return rows.reshape(0, width)
+    if rows.ndim != 2 or rows.shape[1] != width or not np.isfinite(rows).all():
+        raise FieldError(field_name, f"shape {rows.shape}", f"must be a list of finite {form} rows")
+    return rows
 
 
 def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: int = 0) -> Plan:

@@ -44,3 +44,17 @@ def test_bad_scene_exits_2_with_the_field_and_no_traceback(tmp_path):
     assert "Traceback" not in done.stderr
     missing = run("plan", str(tmp_path / "nope.json"))
     assert missing.returncode == 2 and "readable" in missing.stderr
+
+
+def test_bad_plan_files_exit_2_naming_the_field(tmp_path):
+    cases = {
+        '{"status": "reached", "points": [[1, 2]], "joints": []}': "points must be a list of finite",
+        '{"status": "weird", "points": [], "joints": []}': "status must be one of",
+        '{"points": [], "joints": []}': "status is required",
+        "nope": "readable PLAN.json",
+    }
+    for k, (text, words) in enumerate(cases.items()):
+        path = tmp_path / f"p{k}.json"
+        path.write_text(text)
+        done = run("verify", "paper-six-obstacles", str(path))
+        assert done.returncode == 2 and words in done.stderr and "Traceback" not in done.stderr, done.stderr
