@@ -393,6 +393,13 @@ def body_hits_one(body, row, arm_margin: float, arm_margin_z: float, ee_margin: 
     return dx * dx + dy * dy <= r_ee * r_ee and arm_z >= 0.0 and hand_z <= height + ee_margin
 
 
+def max_body_motion_one(arm: Arm, q0, q1) -> float:
+    """Scalar ``max_body_motion`` for one motion q0→q1."""
+    reach = math.hypot(arm.a2, arm.d4 + max(float(q0[2]), float(q1[2])))
+    return (reach * abs(float(q1[0]) - float(q0[0])) + abs(float(q1[1]) - float(q0[1]))
+            + abs(float(q1[2]) - float(q0[2])))
+
+
 def body_gap_one(body, row) -> float:
     """Lower bound on the distance from the arm body to one ungrown obstacle (0 when touching)."""
     carriage_x, carriage_y, hand_x, hand_y, hand_z, arm_z = body

@@ -424,7 +424,7 @@ class _Run:
         every sweep_spacing mm.
         """
         p, arm = self.params, self.arm
-        motion = float(collision.max_body_motion(arm, q_a, q_b))
+        motion = collision.max_body_motion_one(arm, q_a, q_b)
         if 0.5 * motion + p.sweep_margin < known_clearance:
             return True
         body_a = collision.body_one(arm, q_a[0], q_a[1], q_a[2])
@@ -604,7 +604,8 @@ class _Run:
         self.q.append(q if q.shape == (4,) else np.append(q, 0.0))
 
     def _distance_to_target(self) -> float:
-        return float(np.linalg.norm(self.targets[-1][0] - self.points[-1]))
+        t, h = self.targets[-1][0], self.points[-1]
+        return math.sqrt((t[0] - h[0]) ** 2 + (t[1] - h[1]) ** 2 + (t[2] - h[2]) ** 2)
 
     def _record(self, p_h, target, attract, repels, resultant, alpha, selected, events) -> None:
         events = self.pending_events + list(events)

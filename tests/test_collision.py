@@ -185,5 +185,7 @@ def test_scalar_body_checks_match_the_vectorised_ones(arm, rng):
         for margins in ((0.0, 0.0, 0.0), (10.0, 7.0, 5.0)):
             expected = collision.body_hits(arm, q, rows, *margins)
             assert [collision.body_hits_one(body, tuple(r), *margins) for r in rows] == list(expected)
+        other = rng.uniform(arm.limits[:, 0], arm.limits[:, 1])
+        assert collision.max_body_motion_one(arm, q, other) == pytest.approx(float(collision.max_body_motion(arm, q, other)))
         gap = min(collision.body_gap_one(body, tuple(r)) for r in rows)
         assert gap == pytest.approx(max(0.0, float(body_clearance(arm, q[None], rows)[0])), abs=1e-9)
