@@ -167,3 +167,13 @@ def test_300_random_scenes(hard):
             assert result.message
             assert result.status is not Status.COLLIDED
     assert counts[Status.REACHED] >= (297 if hard else 290), counts
+
+
+def test_near_step_when_an_obstacle_is_close_even_without_a_predicted_contact():
+    # Errata item 11: eq. (12) looks only at D_a; moving away from a close obstacle still takes the near step.
+    scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-300, 0, 40, 500)], start=(-300, 80, 380), goal=(-300, 500, 380))
+    record = cylplan.field_at(scene, scene.start)
+    assert not record.repels  # the motion goes away: no contact is predicted
+    assert record.alpha == cylplan.PlannerParams().alpha_near
+    far = cylplan.field_at(scene.replace(start=(-300, 250, 380)), (-300, 250, 380))
+    assert far.alpha == cylplan.PlannerParams().alpha_far
