@@ -69,11 +69,12 @@ def cmd_demo(args) -> int:
               f"verify {'clean' if report.ok else 'PROBLEMS FOUND'}")
         plan_html(scene, result, out / f"{name}.html")
         written.append(out / f"{name}.html")
-        for suffix, draw in (("top", lambda: figures.top_view(scene, result).figure),
-                             ("heights", lambda: figures.heights_figure(scene, result).figure),
-                             ("joints", lambda: figures.joints_figure(result))):
+        drawn = {"top": figures.top_view(scene, result).figure,
+                 "heights": figures.heights_figure(scene, result).figure,
+                 "joints": figures.joints_figure(result)}
+        for suffix, figure in drawn.items():
             path = out / f"{name}-{suffix}.png"
-            draw().savefig(path, dpi=110)
+            figure.savefig(path, dpi=110)
             written.append(path)
     path = out / "workspace.png"
     figures.workspace_figure(Scene.example("paper-six-obstacles").arm).savefig(path, dpi=90)

@@ -105,7 +105,7 @@ def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
                 break
             except OSError:
                 if process.poll() is not None:
-                    raise RuntimeError("jupyter lab exited: " + (root / "jupyter.log").read_text()[-2000:])
+                    raise RuntimeError("jupyter lab exited: " + (root / "jupyter.log").read_text()[-2000:]) from None
                 time.sleep(0.5)
         else:
             raise RuntimeError("jupyter lab did not start in 60 s")

@@ -18,7 +18,7 @@ import cylplan
 from cylplan.viz import figures
 from cylplan.viz import meshcat_scene as ms
 from cylplan.viz.html import plan_html
-from cylplan.viz.state import SceneState, pack
+from cylplan.viz.state import SceneState
 from cylplan.viz.widget import Viewer
 
 

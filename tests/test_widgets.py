@@ -91,7 +91,6 @@ def test_scene_editor_replans_and_redraws(six):
 def test_scene_editor_keeps_the_last_good_scene_on_bad_input(six):
     scene, _ = six
     editor = W.SceneEditor(scene)
-    good = editor.scene
     editor.goal["z"].value = editor.goal["z"].min  # still valid
     editor.which.value = 0
     editor.x.value, editor.y.value = 0.0, 0.0  # encloses the base axis

@@ -8,7 +8,6 @@
 
 # %%
 import numpy as np
-import matplotlib.pyplot as plt
 
 import cylplan
 from cylplan.viz.figures import workspace_figure
