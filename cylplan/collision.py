@@ -211,6 +211,27 @@ def body_hits(arm: Arm, q, obstacle_array: np.ndarray, arm_margin: float, arm_ma
             | obs.vertical_segment_touches(obstacle_array, p_h, arm.a3, ee_margin))
 
 
+def body_gaps(arm: Arm, q, obstacle_array: np.ndarray) -> np.ndarray:
+    """(…, N) lower bounds on the distance from the arm body at q (…, 4) to each ungrown obstacle (mm).
+
+    The vectorised ``body_gap_one``: the horizontal arm and the gripper drop,
+    each against the solid cylinder from the side and from above; 0 when touching.
+    """
+    p_o2, p_rh, p_h = arm.body(q)
+    x, y, radius, height = (obstacle_array[:, k] for k in range(4))
+    a, e = p_o2[..., None, :2], (p_rh - p_o2)[..., None, :2]
+    c = np.stack([x, y], axis=-1)
+    length_sq = (e * e).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.where(length_sq > 0, ((c - a) * e).sum(axis=-1) / length_sq, 0.0), 0.0, 1.0)
+    closest = a + t[..., None] * e
+    arm_xy = np.maximum(0.0, np.hypot(closest[..., 0] - x, closest[..., 1] - y) - radius)
+    arm_gap = np.hypot(arm_xy, np.maximum(0.0, p_rh[..., None, 2] - height))
+    drop_xy = np.maximum(0.0, np.hypot(p_h[..., None, 0] - x, p_h[..., None, 1] - y) - radius)
+    drop_gap = np.hypot(drop_xy, np.maximum(0.0, p_h[..., None, 2] - height))
+    return np.minimum(arm_gap, drop_gap)
+
+
 def max_body_motion(arm: Arm, q0, q1) -> np.ndarray:
     """Bound on how far any arm point moves along the joint-space line q0→q1 (mm).
 
@@ -249,9 +270,20 @@ def first_motion_hit(arm: Arm, joints, obstacle_array: np.ndarray, margin: float
         return None
     if len(joints) == 1:
         return 0 if body_hits(arm, joints, obstacle_array, margin, margin, margin).any() else None
-    samples, motion = motion_samples(arm, joints, spacing)
+    # A motion whose two ends both keep more than half its body motion plus the
+    # grown shape's reach from every obstacle cannot meet one: sample only the others.
+    gaps = body_gaps(arm, joints, obstacle_array).min(axis=-1)
+    moved = max_body_motion(arm, joints[:-1], joints[1:])
+    suspects = np.flatnonzero(np.minimum(gaps[:-1], gaps[1:]) <= 0.5 * moved + hit_reach(margin, margin, margin))
+    if len(suspects) == 0:
+        return None
+    a, b = joints[suspects], joints[suspects + 1]
+    counts = np.maximum(1, np.ceil(moved[suspects] / spacing).astype(int)) + 1  # both ends included
+    owner = np.repeat(np.arange(len(suspects)), counts)
+    fraction = (np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts - 1, counts)
+    samples = a[owner] + fraction[:, None] * (b[owner] - a[owner])
     hits = body_hits(arm, samples, obstacle_array, margin, margin, margin).any(axis=-1)
-    return int(motion[np.argmax(hits)]) if hits.any() else None
+    return int(suspects[owner[np.argmax(hits)]]) if hits.any() else None
 
 
 def motion_hits(arm: Arm, q0, q1, obstacle_array: np.ndarray, margin: float, spacing: float = 2.0) -> bool:
@@ -409,3 +441,53 @@ def body_gap_one(body, row) -> float:
     drop_xy = max(0.0, math.hypot(hand_x - x, hand_y - y) - radius)
     drop_gap = math.hypot(drop_xy, max(0.0, hand_z - height))
     return min(arm_gap, drop_gap)
+
+
+def hit_reach(arm_margin: float, arm_margin_z: float, ee_margin: float) -> float:
+    """How close the body must come to an (ungrown) obstacle before ``body_hits`` can report it, mm.
+
+    A hit of the horizontal arm puts it within R + F across and H + F_z up, so
+    at most hypot(F, F_z) from the solid cylinder; a hit of the drop within
+    hypot(F_ee, F_ee). An obstacle whose distance is known to exceed this
+    needs no test: the planner keeps such lower bounds (``body_gap_one``,
+    shrunk by ``max_body_motion``) and skips the obstacles they rule out.
+    """
+    return max(math.hypot(arm_margin, arm_margin_z), math.hypot(ee_margin, ee_margin)) + 1e-6
+
+
+def q2_escape_one(arm: Arm, q_now, q_next, rows, u: float, rng: np.random.Generator,
+                  margins: tuple[float, float, float], gaps_now=None, gaps_next=None) -> tuple[float, int] | None:
+    """Scalar ``q2_escape`` over obstacle ``rows``: the same answer for the same ``rng`` state.
+
+    ``gaps_now`` and ``gaps_next``, if given, are lower bounds on the body's
+    distance to each obstacle at q_now and q_next. A lift of |Δq2| moves every
+    body point by |Δq2|, so an obstacle whose bound exceeds ``hit_reach`` + |Δq2|
+    cannot be hit by that lift and is not tested.
+    """
+    low, high = arm.q2_limits
+    count = int(math.ceil((high - low) / u))
+    signs = np.where(rng.random(count) < 0.5, 1.0, -1.0).tolist()
+    reach = hit_reach(*margins)
+    n = len(rows)
+    gaps_now = gaps_now if gaps_now is not None else [-math.inf] * n
+    gaps_next = gaps_next if gaps_next is not None else [-math.inf] * n
+    q1_now, q2_now, q3_now = float(q_now[0]), float(q_now[1]), float(q_now[2])
+    q1_next, q2_next, q3_next = float(q_next[0]), float(q_next[1]), float(q_next[2])
+    for i in range(1, count + 1):
+        for delta in (signs[i - 1] * i * u, -signs[i - 1] * i * u):
+            if not (low <= q2_now + delta <= high and low <= q2_next + delta <= high):
+                continue
+            within = reach + abs(delta)
+            body_now = body_next = None
+            for k in range(n):
+                if gaps_now[k] <= within:
+                    body_now = body_now or body_one(arm, q1_now, q2_now + delta, q3_now)
+                    if body_hits_one(body_now, rows[k], *margins):
+                        break
+                if gaps_next[k] <= within:
+                    body_next = body_next or body_one(arm, q1_next, q2_next + delta, q3_next)
+                    if body_hits_one(body_next, rows[k], *margins):
+                        break
+            else:
+                return delta, i
+    return None

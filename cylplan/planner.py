@@ -33,6 +33,7 @@ import json
 import math
 import pathlib
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from enum import Enum
 
@@ -136,7 +137,7 @@ class Plan:
     points: np.ndarray
     joints: np.ndarray
     virtual_goals: list = field(default_factory=list)
-    trace: list = field(default_factory=list)
+    trace: Sequence = field(default_factory=lambda: Trace())
     steps: int = 0
     seconds: float = 0.0
     mode: str = "corrected"
@@ -225,10 +226,13 @@ def _array_of_rows(value, width: int, field_name: str, form: str) -> np.ndarray:
 
 def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: int = 0) -> Plan:
     """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path."""
-    arm = arm or scene.arm
-    params = params or PlannerParams()
+    return _plan(scene, arm or scene.arm, params or PlannerParams(), seed, cull=True)
+
+
+def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) -> Plan:
+    """``plan``; with ``cull=False`` every test is computed, none ruled out by a distance bound."""
     started = time.perf_counter()
-    run = _Run(scene, arm, params, np.random.default_rng(seed))
+    run = _Run(scene, arm, params, np.random.default_rng(seed), cull)
     status, message = run.execute()
     points = np.array(run.points)
     joints = exact_joint_solve(arm, points)  # §5-1: the exact solve, not eq. (28)-(30)
@@ -251,9 +255,9 @@ def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None
     run._append(p_h, scene.arm.ik(p_h))
     run.steps = 1
     if params.mode == "paper":
-        run._paper_step(target)
+        run._paper_step(_floats(target))
     else:
-        run._corrected_step(target)
+        run._corrected_step(_floats(target))
     return run.trace[-1]
 
 
@@ -276,41 +280,56 @@ def _guard(arm, scene, params, status, message, points, joints):
 
 
 class _Run:
-    """The state of one planning run."""
+    """The state of one planning run.
 
-    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, rng: np.random.Generator):
+    Poses are kept as plain tuples (the inner loop's currency) and become
+    arrays in ``plan``. For each pose the run also keeps, per obstacle, a lower
+    bound on the arm body's distance to it, and for the end effector another:
+    a bound that is far from the margins rules the obstacle out of a step's
+    tests, and an exact distance is computed only where a bound comes close.
+    Every pose and every step taken is the one the exact tests would take
+    (``cull=False`` computes everything, and a test compares the two).
+    """
+
+    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, rng: np.random.Generator, cull: bool = True):
         self.scene, self.arm, self.params, self.rng = scene, arm, params, rng
         self.obstacles = scene.obstacle_array
         self.rows = [tuple(float(v) for v in row) for row in self.obstacles]
         self.paper = params.mode == "paper"
-        self.points: list[np.ndarray] = []
-        self.q: list[np.ndarray] = []
-        self.trace: list[StepRecord] = []
+        self.cull = cull
+        self.points: list[tuple] = []
+        self.q: list[tuple] = []
+        self.trace = Trace()
         self.virtual_goals: list[np.ndarray] = []
-        self.targets: list[tuple[np.ndarray, str]] = []
+        self.targets: list[tuple[tuple, str]] = []
         self.used_waypoints: list[np.ndarray] = []
         self.steps = 0
         self.escapes = 0
         self.clearance_of_last = 0.0  # clearance the last pose is known to keep (the start: none known)
         self.pending_events: list[str] = []
+        self.hit_reach = collision.hit_reach(*params.margins)
+        self.ee_bounds, self.body_bounds = _Bounds(len(self.rows), cull), _Bounds(len(self.rows), cull)
+        self.ee_odometer = 0.0    # how far P_h may have moved since the start, along every pose visited
+        self.body_odometer = 0.0  # how far any body point may have moved, every pose evaluated counted
 
     # ------------------------------------------------------------ the loop
     def execute(self) -> tuple[Status, str]:
         """The off-line path mode's loop (§6, Fig. 8): step, detect, escape, until a status."""
         start = self.scene.start
         self._append(start, self.arm.ik(start))
-        self.targets = [(self.scene.goal, "goal")]
+        self.targets = [(_floats(self.scene.goal), "goal")]
         if not self._ensure_line_in_workspace():
             return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
         best, since_best = self._distance_to_target(), 0
         p = self.params
+        step = self._paper_step if self.paper else self._corrected_step
         while self.steps < p.max_steps:
             target, kind = self.targets[-1]
-            if self._distance_to_target() == 0.0:  # already there (start == goal, or a waypoint hit exactly)
+            if self.points[-1] == target:  # already there (start == goal, or a waypoint hit exactly)
                 outcome = "arrived"
             else:
                 self.steps += 1
-                outcome = self._paper_step(target) if self.paper else self._corrected_step(target)
+                outcome = step(target)
             if outcome == "arrived":
                 self.targets.pop()
                 if not self.targets:
@@ -339,21 +358,18 @@ class _Run:
     # handful of obstacles numpy's per-call overhead would cost ten times the maths.
     def _corrected_step(self, target) -> str:
         p = self.params
-        p_h, q_h = self.points[-1], self.q[-1]
-        a = (float(p_h[0]), float(p_h[1]), float(p_h[2]))
-        goal = (float(target[0]), float(target[1]), float(target[2]))
-        d = (goal[0] - a[0], goal[1] - a[1], goal[2] - a[2])  # attract vector P_h→P_g (eq. 6)
+        a, q_h = self.points[-1], self.q[-1]
+        d = (target[0] - a[0], target[1] - a[1], target[2] - a[2])  # attract vector P_h→P_g (eq. 6)
         distance = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         unit = (d[0] / distance, d[1] / distance, d[2] / distance)
         selected, repels, contacts = [], [], []
         rx, ry, rz = unit  # resultant R (eq. 10), starting from the unit attract vector
         reach = p.rho + p.ee_margin  # an obstacle farther than this can neither repel nor shorten the step
         nearest = math.inf
-        for i, row in enumerate(self.rows):
-            gap_xy = math.hypot(a[0] - row[0], a[1] - row[1]) - row[2]
-            gap = math.hypot(gap_xy, a[2] - row[3]) if gap_xy > 0 and a[2] > row[3] else max(gap_xy, a[2] - row[3], 0.0)
+        for i, gap in self._ee_near(a, reach):
             nearest = min(nearest, gap)
-            if gap > reach or not collision.cone_one(a, d, row, p.cone_half_angle, p.ee_margin):  # eq. (22)
+            row = self.rows[i]
+            if not collision.cone_one(a, d, row, p.cone_half_angle, p.ee_margin):  # eq. (22)
                 continue
             selected.append(i)
             entry = collision.entry_one(a, d, row, p.ee_margin, p.ee_margin)  # eq. (15)-(17), exact
@@ -362,91 +378,152 @@ class _Run:
             t, normal = entry
             d_a = t * distance  # eq. (9)
             contacts.append(d_a)
+            nearest = min(nearest, d_a)
             if d_a <= p.rho:  # corrected eq. (7)-(8): along the normal, weight k_rep(rho/D_a - 1)
                 w = p.k_rep * (p.rho / max(d_a, 1e-9) - 1.0)
-                repels.append((i, np.array([w * normal[0], w * normal[1], w * normal[2]])))
+                repels.append((i, (w * normal[0], w * normal[1], w * normal[2])))
                 rx, ry, rz = rx + w * normal[0], ry + w * normal[1], rz + w * normal[2]
-        nearest = min(contacts + [nearest])
         alpha = p.alpha_near if nearest <= p.rho else p.alpha_far  # eq. (12)
-        resultant = np.array([rx, ry, rz])
-        self._record(p_h, target, np.array(unit), tuple(repels), resultant, alpha, selected, [])
+        self._record(a, target, unit, repels, (rx, ry, rz), alpha, selected)
         length = math.sqrt(rx * rx + ry * ry + rz * rz)
         if distance <= alpha and not contacts:
-            candidate = goal
+            candidate, q_c = target, None
         elif length < 1e-9:
-            self.trace[-1] = _with_event(self.trace[-1], "resultant vanished")
+            self._event("resultant vanished")
             return "stalled"
         else:  # eq. (11) with "+ P_h"
-            candidate = self._push_out(self._saturate((a[0] + alpha * rx / length, a[1] + alpha * ry / length,
-                                                       a[2] + alpha * rz / length)))
+            candidate, q_c = self._push_out(*self._saturate((a[0] + alpha * rx / length, a[1] + alpha * ry / length,
+                                                             a[2] + alpha * rz / length)))
         if candidate is None:
             return "blocked"
-        return self._move_to(q_h, candidate, candidate == goal)
+        return self._move_to(q_h, candidate, q_c, candidate == target)
 
-    def _move_to(self, q_h, candidate, final: bool) -> str:
+    def _ee_near(self, a, within: float) -> list[tuple[int, float]]:
+        """(i, distance) of the obstacles within ``within`` of P_h = ``a``, in index order.
+
+        The distance is to the solid cylinder, from above or the side; it moves
+        by no more than P_h does, so the bounds kept in ``ee_bounds`` rule most
+        obstacles out without measuring them.
+        """
+        near, stored, odometer = [], self.ee_bounds.stored, self.ee_odometer
+        for i in self.ee_bounds.suspects(odometer, within):
+            x, y, _, height = row = self.rows[i]
+            gap_xy = math.hypot(a[0] - x, a[1] - y) - row[2]
+            above = a[2] - height
+            gap = math.hypot(gap_xy, above) if gap_xy > 0 and above > 0 else max(gap_xy, above, 0.0)
+            stored[i] = gap + odometer
+            if gap <= within:
+                near.append((i, gap))
+        return near
+
+    def _move_to(self, q_h, candidate, q_c, final: bool) -> str:
         """Take the step to ``candidate``, lifting or dropping q2 first when the arm would collide (eq. 21)."""
         p, arm = self.params, self.arm
-        q_c = np.array(arm.clip_one(*arm.ik_one(*candidate)) + (0.0,))
+        if q_c is None:
+            q_c = arm.clip_one(*arm.ik_one(*candidate))
         # The target itself was validated at zero margin; the margins are for the way there.
         margins = (0.0, 0.0, 0.0) if final else p.margins
-        body = collision.body_one(arm, q_c[0], q_c[1], q_c[2])
-        hit = next((i for i, row in enumerate(self.rows) if collision.body_hits_one(body, row, *margins)), None)
+        motion = collision.max_body_motion_one(arm, q_h, q_c)
+        odometer = self.body_odometer + motion
+        body, gaps = self._body_gaps(q_c, odometer, max(self.hit_reach, 0.5 * motion + p.sweep_margin + motion))
+        hit = next((i for i, gap in gaps if (gap <= self.hit_reach or not self.cull)
+                    and collision.body_hits_one(body, self.rows[i], *margins)), None)
         if hit is not None:
-            escape = collision.q2_escape(arm, q_h, q_c, self.obstacles, p.q2_step, self.rng, p.margins)
+            stored = self.body_bounds.stored
+            escape = collision.q2_escape_one(arm, q_h, q_c, self.rows, p.q2_step, self.rng, p.margins,
+                                             [s - odometer - motion for s in stored], [s - odometer for s in stored])
             if escape is None:
+                self.body_odometer = odometer + motion  # there and back
                 return "blocked"
             delta, i = escape
-            lifted = q_h.copy()
-            lifted[1] += delta
             sign = "+" if delta > 0 else "-"
-            self.trace[-1] = _with_event(self.trace[-1], f"arm collision with obstacle {hit}: q2 {sign}{i}u")
-            self._append(np.array(arm.fk_one(*lifted[:3])), lifted)
+            self._event(f"arm collision with obstacle {hit}: q2 {sign}{i}u")
+            q_h = (q_h[0], q_h[1] + delta, q_h[2])
+            self._append(arm.fk_one(*q_h), q_h, odometer + motion + abs(delta))  # back from q_c, then the lift
             self.clearance_of_last = min(p.margins)  # q2_escape checked the lifted pose with the margins
-            q_h = lifted
-            q_c[1] += delta
-            candidate = arm.fk_one(*q_c[:3])
+            q_c = (q_c[0], q_c[1] + delta, q_c[2])
+            candidate = arm.fk_one(*q_c)
             final = False
+            motion = collision.max_body_motion_one(arm, q_h, q_c)
+            odometer = self.body_odometer + motion
+            body, gaps = self._body_gaps(q_c, odometer, 0.5 * motion + p.sweep_margin + motion)
         clear_by = min(margins)  # both ends passed body_hits with at least this clearance
-        if not self._motion_clear(q_h, q_c, min(clear_by, self.clearance_of_last)):
+        if not self._motion_clear(q_h, q_c, motion, gaps, min(clear_by, self.clearance_of_last)):
+            self.body_odometer = odometer + motion
             return "blocked"
-        self._append(np.array(candidate), q_c)
+        self._append(candidate, q_c, odometer)
         self.clearance_of_last = clear_by
         return "arrived" if final else "moved"
 
-    def _motion_clear(self, q_a, q_b, known_clearance: float) -> bool:
+    def _body_gaps(self, q, odometer: float, within: float):
+        """The body at q, and (i, distance) of the obstacles whose distance may be ≤ ``within``, measured.
+
+        ``odometer`` is the body odometer at q; obstacles whose bound rules
+        them out are left unmeasured.
+        """
+        body, gaps, stored = None, [], self.body_bounds.stored
+        for i in self.body_bounds.suspects(odometer, within):
+            body = body or collision.body_one(self.arm, *q)
+            gap = collision.body_gap_one(body, self.rows[i])
+            stored[i] = gap + odometer
+            gaps.append((i, gap))
+        return body, gaps
+
+    def _motion_clear(self, q_a, q_b, motion: float, gaps_b, known_clearance: float) -> bool:
         """Is the joint-space motion q_a→q_b clear? Cheap when both ends are far enough from everything.
 
-        No body point moves more than the bound ``max_body_motion`` along the
-        way, so every intermediate pose is within half of it of an end pose: if
-        both ends keep that much clearance (plus sweep_margin), the motion does.
-        ``known_clearance`` is what the end poses are already known to keep;
-        otherwise their gaps are measured, and failing that the body is sampled
-        every sweep_spacing mm.
+        No body point moves more than ``motion`` (``max_body_motion``) along
+        the way, so every intermediate pose is within half of it of an end
+        pose: if both ends keep that much clearance (plus sweep_margin), the
+        motion does. ``known_clearance`` is what the end poses are already known
+        to keep. Otherwise the distances at q_b (``gaps_b``, every obstacle
+        within needed + motion of it) are used, and at q_a measured where they
+        could be short (an obstacle farther than needed + motion from q_b is
+        farther than needed from q_a); failing that the body is sampled every
+        sweep_spacing mm.
         """
         p, arm = self.params, self.arm
-        motion = collision.max_body_motion_one(arm, q_a, q_b)
-        if 0.5 * motion + p.sweep_margin < known_clearance:
-            return True
-        body_a = collision.body_one(arm, q_a[0], q_a[1], q_a[2])
-        body_b = collision.body_one(arm, q_b[0], q_b[1], q_b[2])
         needed = 0.5 * motion + p.sweep_margin
-        if all(collision.body_gap_one(body_a, row) > needed and collision.body_gap_one(body_b, row) > needed
-               for row in self.rows):
+        if needed < known_clearance:
             return True
-        return not collision.motion_hits(arm, q_a, q_b, self.obstacles, p.sweep_margin, p.sweep_spacing)
+        body_a = None
+        for i, gap_b in gaps_b:
+            if gap_b > needed + motion and self.cull:
+                continue
+            body_a = body_a or collision.body_one(arm, *q_a)
+            if gap_b <= needed or collision.body_gap_one(body_a, self.rows[i]) <= needed:
+                return not collision.motion_hits(arm, np.array(q_a + (0.0,)), np.array(q_b + (0.0,)),
+                                                 self.obstacles, p.sweep_margin, p.sweep_spacing)
+        return True
 
-    def _saturate(self, point) -> tuple[float, float, float]:
-        """Field-pushed points can leave W anywhere; the paper never handles it: saturate the joints."""
+    def _saturate(self, point) -> tuple[tuple, tuple]:
+        """Field-pushed points can leave W anywhere; the paper never handles it: saturate the joints.
+
+        Returns the point and its joints (q1, q2, q3).
+        """
         arm = self.arm
-        return arm.fk_one(*arm.clip_one(*arm.ik_one(float(point[0]), float(point[1]), float(point[2]))))
+        q = arm.clip_one(*arm.ik_one(float(point[0]), float(point[1]), float(point[2])))
+        return arm.fk_one(*q), q
 
-    def _push_out(self, point):
-        """Move a point that landed inside a grown obstacle onto its surface (the nearer face)."""
+    def _push_out(self, point, q):
+        """Move a point that landed inside a grown obstacle onto its surface (the nearer face).
+
+        Returns the point and its joints, or (None, None) when it stays inside.
+        """
         margin = self.params.ee_margin
-        for _ in range(3):
-            inside = next((row for row in self.rows if _inside(point, row, margin)), None)
+        reach = math.sqrt(2.0) * margin + 1e-6  # inside the grown cylinder means within this of the solid one
+        a = self.points[-1]
+        for attempt in range(4):
+            moved = math.sqrt((point[0] - a[0]) ** 2 + (point[1] - a[1]) ** 2 + (point[2] - a[2]) ** 2)
+            inside = None
+            for i in self.ee_bounds.suspects(self.ee_odometer + moved, reach):
+                if _inside(point, self.rows[i], margin):
+                    inside = self.rows[i]
+                    break
             if inside is None:
-                return point
+                return point, q
+            if attempt == 3:
+                return None, None
             x, y, radius, height = inside
             radius, top = radius + margin + 1e-6, height + margin + 1e-6
             ox, oy = point[0] - x, point[1] - y
@@ -457,41 +534,41 @@ class _Run:
                 point = (x + ox / d * radius, y + oy / d * radius, point[2])
             else:
                 point = (x + radius, y, point[2])
-            point = self._saturate(point)
-        return None if any(_inside(point, row, margin) for row in self.rows) else point
+            point, q = self._saturate(point)
 
     # ---------------------------------------------------------- paper step
     def _paper_step(self, target) -> str:
         p, arm = self.params, self.arm
-        p_h = self.points[-1]
+        p_h, target = np.array(self.points[-1]), np.array(target)
         v = vectors.attract(p_h, target)
         distance = float(np.linalg.norm(v))
         selected = np.flatnonzero(collision.ee_cone_select_paper(p_h, target, self.obstacles, p.cone_half_angle))
-        detections = []
-        for i in selected:
-            row = self.obstacles[i]
+        detections: list = []
+        for k in selected:
+            row = self.obstacles[k]
             p_c = collision.foot_point(p_h, target, (row[0], row[1], 0.0))
             p_o = collision.walk_to_contact_paper(p_c, p_h, lambda x, row=row: bool(contains(row[None, :], x)[0]))
             if p_o is not None:
-                detections.append((collision.projection_t(p_h, target, (row[0], row[1], 0.0)), int(i), p_o))
-        repels, d_a = (), np.array([])
+                detections.append((collision.projection_t(p_h, target, (row[0], row[1], 0.0)), int(k), p_o))
+        repels: tuple = ()
+        d_a = np.array([])
         if detections:
             _, i, p_o = min(detections, key=lambda d: d[0])  # the closest by eq. (23)
             d_a = np.array([vectors.contact_distance(p_h, p_o)])
             repels = ((i, vectors.repel_paper(p_h, p_o, p.rho)),)
-        resultant = vectors.resultant(v, [r[1] for r in repels])
+        resultant = vectors.resultant(v, [vector for _, vector in repels])
         alpha = vectors.step_size(d_a, p.rho, p.alpha_near, p.alpha_far)
-        self._record(p_h, target, v, repels, resultant, alpha, selected, [])
+        self._record(p_h, target, v, repels, resultant, alpha, selected)
         if distance <= alpha:
             candidate = np.asarray(target, dtype=float)
         else:
-            candidate = self._saturate(vectors.step(p_h, resultant, alpha))
+            candidate = np.array(self._saturate(vectors.step(p_h, resultant, alpha))[0])
         q_c = self._joints(candidate)
         colliding = [i for i, row in enumerate(self.obstacles)
                      if collision.arm_distance_paper(arm, q_c, row, p.arm_margin, as_printed=True)["collides"]]
         if colliding:
             q_c = self._paper_q2_step(q_c)
-            self.trace[-1] = _with_event(self.trace[-1], f"arm collision with obstacle {colliding[0]} (as printed)")
+            self._event(f"arm collision with obstacle {colliding[0]} (as printed)")
             candidate = arm.fk(q_c)
         self._append(candidate, q_c)
         return "arrived" if np.array_equal(candidate, target) else "moved"
@@ -512,8 +589,7 @@ class _Run:
     # ---------------------------------------------------- virtual goals
     def _ensure_line_in_workspace(self) -> bool:
         """Insert a virtual goal when the line to the current target leaves W (§4-4)."""
-        p_h = self.points[-1]
-        target, _ = self.targets[-1]
+        p_h, target = np.array(self.points[-1]), np.array(self.targets[-1][0])
         leaves = (virtual_goal.leaves_workspace_paper(self.arm, p_h, target) if self.paper
                   else not virtual_goal.segment_in_workspace(self.arm, p_h, target))
         if not leaves:
@@ -523,7 +599,7 @@ class _Run:
                                              random_tries=self.params.vg_random_tries)
         if v_g is None:
             return False
-        self.targets.append((v_g, "virtual goal"))
+        self.targets.append((_floats(v_g), "virtual goal"))
         self.virtual_goals.append(v_g)
         self.pending_events.append("virtual goal set")
         return True
@@ -531,10 +607,10 @@ class _Run:
     # ------------------------------------------------------------- escape
     def _escape(self) -> bool:
         """Pick a waypoint around the blocker, over it, or at random nearby, reachable in a clear straight line."""
-        p_h = self.points[-1]
+        p_h = np.array(self.points[-1])
         if self.targets[-1][1] == "escape waypoint":
             self.targets.pop()  # a waypoint that led into another stall is dropped
-        goal = self.targets[-1][0]
+        goal = np.array(self.targets[-1][0])
         candidates = self._escape_candidates(p_h, goal)
         if len(candidates) == 0:
             return False
@@ -544,7 +620,7 @@ class _Run:
             if self._straight_line_clear(p_h, c):
                 self.escapes += 1
                 self.used_waypoints.append(c)
-                self.targets.append((c, "escape waypoint"))
+                self.targets.append((_floats(c), "escape waypoint"))
                 self.pending_events.append(f"escape waypoint {self.escapes} set")
                 return True
         return False
@@ -570,7 +646,7 @@ class _Run:
                     groups.append(np.array([[p_h[0], p_h[1], over]]))
         groups.append(p_h + self.rng.uniform(-250, 250, size=(48, 3)) * np.array([1.0, 1.0, 0.5]))
         candidates = np.concatenate(groups)
-        keep = arm.in_workspace(candidates)
+        keep = arm.in_workspace(candidates) & virtual_goal.clears_core(arm, p_h, candidates)
         if len(self.obstacles):
             keep &= ~collision.body_hits(arm, arm.ik(candidates, check=False), self.obstacles, *p.margins).any(axis=-1)
         keep &= np.linalg.norm(candidates - p_h, axis=-1) > 2 * p.alpha_far
@@ -581,13 +657,13 @@ class _Run:
     def _straight_line_clear(self, a, b) -> bool:
         """Can the end effector move from a to b in a straight line, inside W, with the arm clear all along?"""
         p = self.params
+        d = (float(b[0] - a[0]), float(b[1] - a[1]), float(b[2] - a[2]))
+        if any(collision.entry_one(_floats(a), d, row, p.ee_margin, p.ee_margin) is not None for row in self.rows):
+            return False  # the end effector's own line meets a grown obstacle: the cheapest test first
         if not virtual_goal.segment_in_workspace(self.arm, a, b):
             return False
         if len(self.obstacles) == 0:
             return True
-        t, _, _ = collision.segment_entry(a, b, self.obstacles, p.ee_margin)
-        if np.isfinite(t).any():
-            return False
         n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / p.sweep_spacing)) + 1)
         samples = virtual_goal.line_points(a, b, np.linspace(0, 1, n))
         return not collision.body_hits(self.arm, self.arm.ik(samples, check=False), self.obstacles, *p.margins).any()
@@ -598,20 +674,94 @@ class _Run:
         q[:3] = self.arm.clip(self.arm.ik(point, check=False))
         return q
 
-    def _append(self, point, q) -> None:
-        self.points.append(np.asarray(point, dtype=float))
-        q = np.asarray(q, dtype=float)
-        self.q.append(q if q.shape == (4,) else np.append(q, 0.0))
+    def _append(self, point, q, body_odometer: float | None = None) -> None:
+        """Add a pose: P_h and (q1, q2, q3) as float tuples, and advance the odometers to it.
+
+        ``body_odometer`` is the body odometer at the new pose when the caller
+        has counted it; by default the motion from the last pose is added.
+        """
+        point, q = _floats(point), _floats(q)
+        if self.points:
+            h = self.points[-1]
+            self.ee_odometer += math.sqrt((point[0] - h[0]) ** 2 + (point[1] - h[1]) ** 2 + (point[2] - h[2]) ** 2)
+            if body_odometer is None:
+                body_odometer = self.body_odometer + collision.max_body_motion_one(self.arm, self.q[-1], q)
+            self.body_odometer = body_odometer
+        self.points.append(point)
+        self.q.append(q)
 
     def _distance_to_target(self) -> float:
         t, h = self.targets[-1][0], self.points[-1]
         return math.sqrt((t[0] - h[0]) ** 2 + (t[1] - h[1]) ** 2 + (t[2] - h[2]) ** 2)
 
-    def _record(self, p_h, target, attract, repels, resultant, alpha, selected, events) -> None:
-        events = self.pending_events + list(events)
+    def _record(self, p_h, target, attract, repels, resultant, alpha, selected) -> None:
+        self.trace.rows.append((self.steps, p_h, target, attract, repels, resultant, alpha, selected,
+                                self.pending_events))
         self.pending_events = []
-        self.trace.append(StepRecord(self.steps, p_h, np.asarray(target, dtype=float), attract, repels, resultant,
-                                     float(alpha), tuple(int(i) for i in selected), tuple(events)))
+
+    def _event(self, event: str) -> None:
+        """Add an event to the last step's record."""
+        self.trace.rows[-1][8].append(event)
+
+
+class _Bounds:
+    """Lower bounds on the distance from a moving thing (P_h, or the arm body) to each obstacle.
+
+    Each distance is stored as measured + the thing's odometer then; as no
+    point moves farther than the odometer counts, stored − odometer bounds the
+    distance now. As in a Verlet list, obstacles far beyond any query are
+    parked and looked at again only when the odometer nears the closest of
+    them. With ``cull`` false every obstacle is a suspect and all is measured.
+    """
+
+    SLACK = 60.0  # mm: how far beyond a query's reach an obstacle is parked
+
+    def __init__(self, count: int, cull: bool = True):
+        self.stored = [-math.inf] * count
+        self.cull = cull
+        self.active = list(range(count))
+        self.parked_from = math.inf  # the smallest stored value among the parked obstacles
+
+    def suspects(self, odometer: float, within: float) -> list[int]:
+        """Indices (in order) of the obstacles whose distance may be ≤ ``within`` at ``odometer``."""
+        if not self.cull:
+            return self.active
+        if odometer + within >= self.parked_from:
+            limit = odometer + within + self.SLACK
+            self.active = [i for i, s in enumerate(self.stored) if s <= limit]
+            self.parked_from = min((s for s in self.stored if s > limit), default=math.inf)
+        stored = self.stored
+        return [i for i in self.active if stored[i] - odometer <= within]
+
+
+class Trace(Sequence):
+    """``Plan.trace``: one ``StepRecord`` per step, built when it is read.
+
+    The planner keeps each step as a tuple of plain floats; turning every one
+    into arrays would cost more than the step itself.
+    """
+
+    def __init__(self, rows=None):
+        self.rows = rows if rows is not None else []
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[j] for j in range(*k.indices(len(self.rows)))]
+        index, point, target, attract, repels, resultant, alpha, selected, events = self.rows[k]
+        return StepRecord(index, np.array(point, dtype=float), np.array(target, dtype=float),
+                          np.array(attract, dtype=float), tuple((int(i), np.array(v, dtype=float)) for i, v in repels),
+                          np.array(resultant, dtype=float), float(alpha), tuple(int(i) for i in selected),
+                          tuple(events))
+
+    def __repr__(self) -> str:
+        return f"Trace({len(self.rows)} steps)"
+
+
+def _floats(v) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def _inside(point, row, margin: float) -> bool:
@@ -620,8 +770,3 @@ def _inside(point, row, margin: float) -> bool:
     dx, dy = point[0] - x, point[1] - y
     r = radius + margin
     return dx * dx + dy * dy <= r * r and 0.0 <= point[2] <= height + margin
-
-
-def _with_event(record: StepRecord, event: str) -> StepRecord:
-    return StepRecord(record.index, record.point, record.target, record.attract, record.repels, record.resultant,
-                      record.alpha, record.selected, record.events + (event,))

@@ -189,3 +189,55 @@ def test_scalar_body_checks_match_the_vectorised_ones(arm, rng):
         assert collision.max_body_motion_one(arm, q, other) == pytest.approx(float(collision.max_body_motion(arm, q, other)))
         gap = min(collision.body_gap_one(body, tuple(r)) for r in rows)
         assert gap == pytest.approx(max(0.0, float(body_clearance(arm, q[None], rows)[0])), abs=1e-9)
+
+
+def test_vectorised_body_gaps_match_the_scalar_ones_and_bound_every_hit(arm, rng):
+    rows = cylplan.random_scene(3).obstacle_array
+    q = random_joints(arm, rng, 2000)
+    gaps = collision.body_gaps(arm, q, rows)
+    for k in range(0, 2000, 50):
+        body = collision.body_one(arm, *q[k, :3])
+        np.testing.assert_allclose(gaps[k], [collision.body_gap_one(body, tuple(r)) for r in rows], atol=1e-9)
+    for margins in ((0.0, 0.0, 0.0), (10.0, 10.0, 5.0), (3.0, 12.0, 8.0)):
+        hits = collision.body_hits(arm, q, rows, *margins)
+        assert hits.any()  # the property below is not vacuous
+        assert (gaps[hits] <= collision.hit_reach(*margins)).all()  # what lets the planner skip far obstacles
+
+
+def test_first_motion_hit_agrees_with_sampling_every_motion(arm, rng):
+    scene = cylplan.random_scene(11)
+    rows = scene.obstacle_array
+    found = 0
+    for _ in range(60):
+        joints = random_joints(arm, rng, 6)
+        joints[1:] = joints[:1] + 0.15 * (joints[1:] - joints[:1])  # short motions, some near obstacles
+        brute = None
+        for k in range(len(joints) - 1):
+            samples, _ = collision.motion_samples(arm, joints[k:k + 2], 2.0)
+            if collision.body_hits(arm, samples, rows, 1.5, 1.5, 1.5).any():
+                brute = k
+                break
+        found += brute is not None
+        assert collision.first_motion_hit(arm, joints, rows, margin=1.5, spacing=2.0) == brute
+    assert 0 < found < 60
+
+
+def test_scalar_q2_escape_is_the_vectorised_one(arm, rng):
+    rows = cylplan.Scene.example("paper-six-obstacles").obstacle_array
+    margins = (10.0, 10.0, 5.0)
+    agreed = 0
+    for seed in range(200):
+        q_now = random_joints(arm, rng, 1)[0]
+        q_next = q_now + np.append(rng.normal(0, [0.05, 5, 10]), 0.0)
+        q_next = arm.clip(q_next)
+        expected = collision.q2_escape(arm, q_now, q_next, rows, 5.0, np.random.default_rng(seed), margins)
+        plain = collision.q2_escape_one(arm, q_now, q_next, [tuple(r) for r in rows], 5.0,
+                                        np.random.default_rng(seed), margins)
+        body_now, body_next = collision.body_one(arm, *q_now[:3]), collision.body_one(arm, *q_next[:3])
+        bounded = collision.q2_escape_one(arm, q_now, q_next, [tuple(r) for r in rows], 5.0,
+                                          np.random.default_rng(seed), margins,
+                                          [collision.body_gap_one(body_now, tuple(r)) for r in rows],
+                                          [collision.body_gap_one(body_next, tuple(r)) for r in rows])
+        assert plain == expected and bounded == expected
+        agreed += expected is not None and expected[1] > 0
+    assert agreed > 20

@@ -77,6 +77,9 @@ def test_trace_has_one_record_per_step_with_vectors(plans):
     i, v = record.repels[0]
     assert 0 <= i < len(scene.obstacles) and v.shape == (3,)
     assert record.alpha in (2.0, 12.0)
+    np.testing.assert_array_equal(result.trace[0].point, scene.start)
+    assert [r.index for r in result.trace[-3:]] == [result.steps - 2, result.steps - 1, result.steps]
+    np.testing.assert_allclose(record.resultant, record.attract + sum(v for _, v in record.repels))
 
 
 def test_arm_collisions_are_avoided_with_q2_and_logged():
@@ -177,3 +180,21 @@ def test_near_step_when_an_obstacle_is_close_even_without_a_predicted_contact():
     assert record.alpha == cylplan.PlannerParams().alpha_near
     far = cylplan.field_at(scene.replace(start=(-300, 250, 380)), (-300, 250, 380))
     assert far.alpha == cylplan.PlannerParams().alpha_far
+
+
+def test_distance_bounds_rule_out_only_what_the_exact_tests_would_pass():
+    """The planner skips tests that distance bounds decide; computing every one gives the same plan, bit for bit."""
+    from cylplan.planner import _plan
+
+    scenes = [cylplan.random_scene(seed, hard=True) for seed in range(25)]
+    scenes += [cylplan.Scene.example(name) for name in cylplan.Scene.examples()]
+    params = cylplan.PlannerParams()
+    lifts = 0
+    for k, scene in enumerate(scenes):
+        fast = _plan(scene, scene.arm, params, k, cull=True)
+        full = _plan(scene, scene.arm, params, k, cull=False)
+        assert fast.status is full.status and fast.steps == full.steps
+        np.testing.assert_array_equal(fast.points, full.points)
+        assert fast.events == full.events
+        lifts += sum("arm collision" in e for _, e in fast.events)
+    assert lifts > 10  # the q2 lifts, where bounds are carried through a lift, were exercised
