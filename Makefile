@@ -8,7 +8,10 @@ PORT ?= 8888
 
 .PHONY: lab test test-fast bench demo generate clean
 
-$(STAMP): pyproject.toml requirements.txt
+# setup.py compiles these with mypyc: an edit reinstalls, so `make test` tests the compiled planner.
+COMPILED_SOURCES := cylplan/_kinematics.py cylplan/arm.py cylplan/collision.py cylplan/planner.py
+
+$(STAMP): pyproject.toml requirements.txt setup.py $(COMPILED_SOURCES)
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
@@ -21,7 +24,7 @@ lab: $(STAMP)
 
 ## Run the whole suite: library, notebooks (nbval), lessons, browser and hardware tests.
 test: $(STAMP)
-	CYLPLAN_RUNNING_AS_TEST=1 $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider tests notebooks lessons
+	CYLPLAN_RUNNING_AS_TEST=1 CYLPLAN_EXPECT_COMPILED=1 $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider tests notebooks lessons
 
 ## The library tests alone, without the slow statistical ones.
 test-fast: $(STAMP)
@@ -41,4 +44,4 @@ generate: $(STAMP)
 	$(PY) -m cylplan.symbolic
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis demo
+	rm -rf $(VENV) .pytest_cache .hypothesis demo build cylplan/*.so cylplan_compiled__mypyc*.so

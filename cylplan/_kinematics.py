@@ -75,7 +75,7 @@ def phi(q1, q2, q3, d1, a2, a3, d4):
     return out
 
 
-def phi_scalar(q1, q2, q3, d1, a2, a3, d4):
+def phi_scalar(q1: float, q2: float, q3: float, d1: float, a2: float, a3: float, d4: float) -> tuple[float, float, float]:
     """Phi(q), eq. (5), for one configuration: (x, y, z)."""
     x0 = math.sin(q1)
     x1 = math.cos(q1)

@@ -211,27 +211,6 @@ def body_hits(arm: Arm, q, obstacle_array: np.ndarray, arm_margin: float, arm_ma
             | obs.vertical_segment_touches(obstacle_array, p_h, arm.a3, ee_margin))
 
 
-def body_gaps(arm: Arm, q, obstacle_array: np.ndarray) -> np.ndarray:
-    """(…, N) lower bounds on the distance from the arm body at q (…, 4) to each ungrown obstacle (mm).
-
-    The vectorised ``body_gap_one``: the horizontal arm and the gripper drop,
-    each against the solid cylinder from the side and from above; 0 when touching.
-    """
-    p_o2, p_rh, p_h = arm.body(q)
-    x, y, radius, height = (obstacle_array[:, k] for k in range(4))
-    a, e = p_o2[..., None, :2], (p_rh - p_o2)[..., None, :2]
-    c = np.stack([x, y], axis=-1)
-    length_sq = (e * e).sum(axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.clip(np.where(length_sq > 0, ((c - a) * e).sum(axis=-1) / length_sq, 0.0), 0.0, 1.0)
-    closest = a + t[..., None] * e
-    arm_xy = np.maximum(0.0, np.hypot(closest[..., 0] - x, closest[..., 1] - y) - radius)
-    arm_gap = np.hypot(arm_xy, np.maximum(0.0, p_rh[..., None, 2] - height))
-    drop_xy = np.maximum(0.0, np.hypot(p_h[..., None, 0] - x, p_h[..., None, 1] - y) - radius)
-    drop_gap = np.hypot(drop_xy, np.maximum(0.0, p_h[..., None, 2] - height))
-    return np.minimum(arm_gap, drop_gap)
-
-
 def max_body_motion(arm: Arm, q0, q1) -> np.ndarray:
     """Bound on how far any arm point moves along the joint-space line q0→q1 (mm).
 
@@ -270,20 +249,12 @@ def first_motion_hit(arm: Arm, joints, obstacle_array: np.ndarray, margin: float
         return None
     if len(joints) == 1:
         return 0 if body_hits(arm, joints, obstacle_array, margin, margin, margin).any() else None
-    # A motion whose two ends both keep more than half its body motion plus the
-    # grown shape's reach from every obstacle cannot meet one: sample only the others.
-    gaps = body_gaps(arm, joints, obstacle_array).min(axis=-1)
-    moved = max_body_motion(arm, joints[:-1], joints[1:])
-    suspects = np.flatnonzero(np.minimum(gaps[:-1], gaps[1:]) <= 0.5 * moved + hit_reach(margin, margin, margin))
-    if len(suspects) == 0:
-        return None
-    a, b = joints[suspects], joints[suspects + 1]
-    counts = np.maximum(1, np.ceil(moved[suspects] / spacing).astype(int)) + 1  # both ends included
-    owner = np.repeat(np.arange(len(suspects)), counts)
-    fraction = (np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts - 1, counts)
-    samples = a[owner] + fraction[:, None] * (b[owner] - a[owner])
-    hits = body_hits(arm, samples, obstacle_array, margin, margin, margin).any(axis=-1)
-    return int(suspects[owner[np.argmax(hits)]]) if hits.any() else None
+    rows = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in obstacle_array]
+    poses = [(float(q[0]), float(q[1]), float(q[2])) for q in joints.tolist()]
+    for k in suspect_motions(arm, poses, rows, hit_reach(margin, margin, margin)):
+        if motion_meets(arm, poses[k], poses[k + 1], rows, margin, spacing):
+            return k
+    return None
 
 
 def motion_hits(arm: Arm, q0, q1, obstacle_array: np.ndarray, margin: float, spacing: float = 2.0) -> bool:
@@ -339,9 +310,19 @@ def _angle(u, v) -> float:
 # The planner takes one small step at a time among a handful of obstacles, where
 # numpy's per-call overhead dwarfs the arithmetic. These plain-float twins of the
 # functions above are property-tested against them (tests/test_collision.py).
+# They take float tuples, typed so that mypyc can compile them (see setup.py).
+Vec3 = tuple[float, float, float]            # a point or a direction, mm
+Joints = tuple[float, float, float]          # (q1 rad, q2 mm, q3 mm)
+Row = tuple[float, float, float, float]      # an obstacle: (x, y, radius, height), mm
+Body = tuple[float, float, float, float, float, float]  # body_one: carriage x, y, hand x, y, hand z, arm z
 
 
-def entry_one(a, d, row, margin: float, margin_z: float):
+def hypot2(x: float, y: float) -> float:
+    # math.hypot is not among mypyc's native primitives; this is, and millimetres never overflow
+    return math.sqrt(x * x + y * y)
+
+
+def entry_one(a: Vec3, d: Vec3, row: Row, margin: float, margin_z: float) -> tuple[float, Vec3] | None:
     """Scalar ``segment_entry`` for one obstacle: (t, normal) of the first contact of a + t·d, or None."""
     x, y, radius, height = row
     radius += margin
@@ -367,12 +348,12 @@ def entry_one(a, d, row, margin: float, margin_z: float):
         z_lo, z_hi = -math.inf, math.inf
     else:
         return None
-    t_lo = max(xy_lo, z_lo, 0.0)
-    if t_lo > min(xy_hi, z_hi, 1.0):
+    t_lo = max(max(xy_lo, z_lo), 0.0)
+    if t_lo > min(min(xy_hi, z_hi), 1.0):
         return None
     px, py, pz = a[0] + t_lo * d[0], a[1] + t_lo * d[1], a[2] + t_lo * d[2]
     rx, ry = px - x, py - y
-    rn = math.hypot(rx, ry)
+    rn = hypot2(rx, ry)
     if t_lo <= 0.0:
         use_up = (top - pz) < (radius - rn)
     else:
@@ -382,22 +363,22 @@ def entry_one(a, d, row, margin: float, margin_z: float):
     return t_lo, ((rx / rn, ry / rn, 0.0) if rn > 1e-12 else (1.0, 0.0, 0.0))
 
 
-def cone_one(a, d, row, gamma_h: float, margin: float) -> bool:
+def cone_one(a: Vec3, d: Vec3, row: Row, gamma_h: float, margin: float) -> bool:
     """Scalar ``ee_cone_select`` for one obstacle."""
     x, y, radius, _ = row
     radius += margin
     tx, ty = x - a[0], y - a[1]
-    distance = math.hypot(tx, ty)
+    distance = hypot2(tx, ty)
     if distance <= radius:
         return True
-    speed = math.hypot(d[0], d[1])
+    speed = hypot2(d[0], d[1])
     if speed < 1e-9:
         return False
     cos_phi = max(-1.0, min(1.0, (tx * d[0] + ty * d[1]) / (distance * speed)))
     return math.acos(cos_phi) - math.asin(radius / distance) <= gamma_h
 
 
-def body_one(arm: Arm, q1: float, q2: float, q3: float):
+def body_one(arm: Arm, q1: float, q2: float, q3: float) -> Body:
     """Scalar ``Arm.body``: (carriage x, y, hand x, y, hand z, arm z)."""
     c, s = math.cos(q1), math.sin(q1)
     reach = arm.d4 + q3
@@ -405,7 +386,7 @@ def body_one(arm: Arm, q1: float, q2: float, q3: float):
     return arm.a2 * c, arm.a2 * s, arm.a2 * c - reach * s, arm.a2 * s + reach * c, arm_z - arm.a3, arm_z
 
 
-def _segment_gap_sq(cx, cy, ax, ay, bx, by) -> float:
+def _segment_gap_sq(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
     ex, ey = bx - ax, by - ay
     length_sq = ex * ex + ey * ey
     t = 0.0 if length_sq == 0 else max(0.0, min(1.0, ((cx - ax) * ex + (cy - ay) * ey) / length_sq))
@@ -413,7 +394,7 @@ def _segment_gap_sq(cx, cy, ax, ay, bx, by) -> float:
     return dx * dx + dy * dy
 
 
-def body_hits_one(body, row, arm_margin: float, arm_margin_z: float, ee_margin: float) -> bool:
+def body_hits_one(body: Body, row: Row, arm_margin: float, arm_margin_z: float, ee_margin: float) -> bool:
     """Scalar ``body_hits`` for one obstacle, from ``body_one``'s tuple."""
     carriage_x, carriage_y, hand_x, hand_y, hand_z, arm_z = body
     x, y, radius, height = row
@@ -425,21 +406,20 @@ def body_hits_one(body, row, arm_margin: float, arm_margin_z: float, ee_margin: 
     return dx * dx + dy * dy <= r_ee * r_ee and arm_z >= 0.0 and hand_z <= height + ee_margin
 
 
-def max_body_motion_one(arm: Arm, q0, q1) -> float:
+def max_body_motion_one(arm: Arm, q0: Joints, q1: Joints) -> float:
     """Scalar ``max_body_motion`` for one motion q0→q1."""
-    reach = math.hypot(arm.a2, arm.d4 + max(float(q0[2]), float(q1[2])))
-    return (reach * abs(float(q1[0]) - float(q0[0])) + abs(float(q1[1]) - float(q0[1]))
-            + abs(float(q1[2]) - float(q0[2])))
+    reach = hypot2(arm.a2, arm.d4 + max(q0[2], q1[2]))
+    return reach * abs(q1[0] - q0[0]) + abs(q1[1] - q0[1]) + abs(q1[2] - q0[2])
 
 
-def body_gap_one(body, row) -> float:
+def body_gap_one(body: Body, row: Row) -> float:
     """Lower bound on the distance from the arm body to one ungrown obstacle (0 when touching)."""
     carriage_x, carriage_y, hand_x, hand_y, hand_z, arm_z = body
     x, y, radius, height = row
     arm_xy = max(0.0, math.sqrt(_segment_gap_sq(x, y, carriage_x, carriage_y, hand_x, hand_y)) - radius)
-    arm_gap = math.hypot(arm_xy, max(0.0, arm_z - height))
-    drop_xy = max(0.0, math.hypot(hand_x - x, hand_y - y) - radius)
-    drop_gap = math.hypot(drop_xy, max(0.0, hand_z - height))
+    arm_gap = hypot2(arm_xy, max(0.0, arm_z - height))
+    drop_xy = max(0.0, hypot2(hand_x - x, hand_y - y) - radius)
+    drop_gap = hypot2(drop_xy, max(0.0, hand_z - height))
     return min(arm_gap, drop_gap)
 
 
@@ -452,11 +432,12 @@ def hit_reach(arm_margin: float, arm_margin_z: float, ee_margin: float) -> float
     needs no test: the planner keeps such lower bounds (``body_gap_one``,
     shrunk by ``max_body_motion``) and skips the obstacles they rule out.
     """
-    return max(math.hypot(arm_margin, arm_margin_z), math.hypot(ee_margin, ee_margin)) + 1e-6
+    return max(hypot2(arm_margin, arm_margin_z), hypot2(ee_margin, ee_margin)) + 1e-6
 
 
-def q2_escape_one(arm: Arm, q_now, q_next, rows, u: float, rng: np.random.Generator,
-                  margins: tuple[float, float, float], gaps_now=None, gaps_next=None) -> tuple[float, int] | None:
+def q2_escape_one(arm: Arm, q_now: Joints, q_next: Joints, rows: list[Row], u: float, rng: np.random.Generator,
+                  margins: tuple[float, float, float], gaps_now: list[float] | None = None,
+                  gaps_next: list[float] | None = None) -> tuple[float, int] | None:
     """Scalar ``q2_escape`` over obstacle ``rows``: the same answer for the same ``rng`` state.
 
     ``gaps_now`` and ``gaps_next``, if given, are lower bounds on the body's
@@ -466,28 +447,65 @@ def q2_escape_one(arm: Arm, q_now, q_next, rows, u: float, rng: np.random.Genera
     """
     low, high = arm.q2_limits
     count = int(math.ceil((high - low) / u))
-    signs = np.where(rng.random(count) < 0.5, 1.0, -1.0).tolist()
-    reach = hit_reach(*margins)
+    signs: list[float] = np.where(rng.random(count) < 0.5, 1.0, -1.0).tolist()
+    reach = hit_reach(margins[0], margins[1], margins[2])
     n = len(rows)
     gaps_now = gaps_now if gaps_now is not None else [-math.inf] * n
     gaps_next = gaps_next if gaps_next is not None else [-math.inf] * n
-    q1_now, q2_now, q3_now = float(q_now[0]), float(q_now[1]), float(q_now[2])
-    q1_next, q2_next, q3_next = float(q_next[0]), float(q_next[1]), float(q_next[2])
+    q1_now, q2_now, q3_now = q_now
+    q1_next, q2_next, q3_next = q_next
     for i in range(1, count + 1):
         for delta in (signs[i - 1] * i * u, -signs[i - 1] * i * u):
             if not (low <= q2_now + delta <= high and low <= q2_next + delta <= high):
                 continue
             within = reach + abs(delta)
-            body_now = body_next = None
+            body_now: Body | None = None
+            body_next: Body | None = None
             for k in range(n):
                 if gaps_now[k] <= within:
-                    body_now = body_now or body_one(arm, q1_now, q2_now + delta, q3_now)
-                    if body_hits_one(body_now, rows[k], *margins):
+                    if body_now is None:
+                        body_now = body_one(arm, q1_now, q2_now + delta, q3_now)
+                    if body_hits_one(body_now, rows[k], margins[0], margins[1], margins[2]):
                         break
                 if gaps_next[k] <= within:
-                    body_next = body_next or body_one(arm, q1_next, q2_next + delta, q3_next)
-                    if body_hits_one(body_next, rows[k], *margins):
+                    if body_next is None:
+                        body_next = body_one(arm, q1_next, q2_next + delta, q3_next)
+                    if body_hits_one(body_next, rows[k], margins[0], margins[1], margins[2]):
                         break
             else:
                 return delta, i
     return None
+
+
+def suspect_motions(arm: Arm, poses: list[Joints], rows: list[Row], reach: float) -> list[int]:
+    """Indices k of the motions poses[k]→poses[k+1] that could bring the body within ``reach`` of an obstacle.
+
+    No body point moves more than ``max_body_motion`` along a motion, so every
+    pose on it is within half of that of one end: a motion whose two ends both
+    keep more than that plus ``reach`` from every obstacle cannot come within
+    ``reach`` (``hit_reach`` turns margins into such a reach). The rest are suspects.
+    """
+    gaps: list[float] = []
+    for q in poses:
+        body = body_one(arm, q[0], q[1], q[2])
+        gap = math.inf
+        for row in rows:
+            gap = min(gap, body_gap_one(body, row))
+        gaps.append(gap)
+    suspects: list[int] = []
+    for k in range(len(poses) - 1):
+        if min(gaps[k], gaps[k + 1]) <= 0.5 * max_body_motion_one(arm, poses[k], poses[k + 1]) + reach:
+            suspects.append(k)
+    return suspects
+
+
+def motion_meets(arm: Arm, q0: Joints, q1: Joints, rows: list[Row], margin: float, spacing: float) -> bool:
+    """Does the body meet an obstacle grown by ``margin`` at samples of q0→q1 where no point moves more than ``spacing``?"""
+    count = max(1, int(math.ceil(max_body_motion_one(arm, q0, q1) / spacing)))
+    for j in range(count + 1):
+        t = j / count
+        body = body_one(arm, q0[0] + t * (q1[0] - q0[0]), q0[1] + t * (q1[1] - q0[1]), q0[2] + t * (q1[2] - q0[2]))
+        for row in rows:
+            if body_hits_one(body, row, margin, margin, margin):
+                return True
+    return False

@@ -41,6 +41,7 @@ import numpy as np
 
 from . import collision, vectors, virtual_goal
 from .arm import Arm
+from .collision import Body, Joints, Row, Vec3, hypot2
 from .errors import FieldError, ParameterError
 from .joints import exact_joint_solve
 from .obstacles import contains
@@ -137,7 +138,7 @@ class Plan:
     points: np.ndarray
     joints: np.ndarray
     virtual_goals: list = field(default_factory=list)
-    trace: Sequence = field(default_factory=lambda: Trace())
+    trace: Trace = field(default_factory=lambda: Trace())
     steps: int = 0
     seconds: float = 0.0
     mode: str = "corrected"
@@ -294,23 +295,27 @@ class _Run:
     def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, rng: np.random.Generator, cull: bool = True):
         self.scene, self.arm, self.params, self.rng = scene, arm, params, rng
         self.obstacles = scene.obstacle_array
-        self.rows = [tuple(float(v) for v in row) for row in self.obstacles]
-        self.paper = params.mode == "paper"
-        self.cull = cull
-        self.points: list[tuple] = []
-        self.q: list[tuple] = []
+        self.rows: list[Row] = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in self.obstacles]
+        self.paper: bool = params.mode == "paper"
+        self.cull: bool = cull
+        self.points: list[Vec3] = []
+        self.q: list[Joints] = []
         self.trace = Trace()
         self.virtual_goals: list[np.ndarray] = []
-        self.targets: list[tuple[tuple, str]] = []
+        self.targets: list[tuple[Vec3, str]] = []
         self.used_waypoints: list[np.ndarray] = []
-        self.steps = 0
-        self.escapes = 0
-        self.clearance_of_last = 0.0  # clearance the last pose is known to keep (the start: none known)
+        self.steps: int = 0
+        self.escapes: int = 0
+        self.clearance_of_last: float = 0.0  # clearance the last pose is known to keep (the start: none known)
         self.pending_events: list[str] = []
-        self.hit_reach = collision.hit_reach(*params.margins)
-        self.ee_bounds, self.body_bounds = _Bounds(len(self.rows), cull), _Bounds(len(self.rows), cull)
-        self.ee_odometer = 0.0    # how far P_h may have moved since the start, along every pose visited
-        self.body_odometer = 0.0  # how far any body point may have moved, every pose evaluated counted
+        margins = params.margins
+        self.margins: tuple[float, float, float] = margins
+        self.hit_reach: float = collision.hit_reach(margins[0], margins[1], margins[2])
+        self.least_margin: float = min(margins)
+        self.ee_bounds = _Bounds(len(self.rows), cull)
+        self.body_bounds = _Bounds(len(self.rows), cull)
+        self.ee_odometer: float = 0.0    # how far P_h may have moved since the start, along every pose visited
+        self.body_odometer: float = 0.0  # how far any body point may have moved, every pose evaluated counted
 
     # ------------------------------------------------------------ the loop
     def execute(self) -> tuple[Status, str]:
@@ -322,14 +327,13 @@ class _Run:
             return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
         best, since_best = self._distance_to_target(), 0
         p = self.params
-        step = self._paper_step if self.paper else self._corrected_step
         while self.steps < p.max_steps:
             target, kind = self.targets[-1]
             if self.points[-1] == target:  # already there (start == goal, or a waypoint hit exactly)
                 outcome = "arrived"
             else:
                 self.steps += 1
-                outcome = step(target)
+                outcome = self._paper_step(target) if self.paper else self._corrected_step(target)
             if outcome == "arrived":
                 self.targets.pop()
                 if not self.targets:
@@ -356,13 +360,15 @@ class _Run:
     # ------------------------------------------------------ corrected step
     # The inner loop runs on plain floats (collision.*_one, Arm.*_one): among a
     # handful of obstacles numpy's per-call overhead would cost ten times the maths.
-    def _corrected_step(self, target) -> str:
+    def _corrected_step(self, target: Vec3) -> str:
         p = self.params
         a, q_h = self.points[-1], self.q[-1]
         d = (target[0] - a[0], target[1] - a[1], target[2] - a[2])  # attract vector P_h→P_g (eq. 6)
         distance = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         unit = (d[0] / distance, d[1] / distance, d[2] / distance)
-        selected, repels, contacts = [], [], []
+        selected: list[int] = []
+        repels: list[tuple[int, Vec3]] = []
+        contacts: list[float] = []
         rx, ry, rz = unit  # resultant R (eq. 10), starting from the unit attract vector
         reach = p.rho + p.ee_margin  # an obstacle farther than this can neither repel nor shorten the step
         nearest = math.inf
@@ -386,51 +392,60 @@ class _Run:
         alpha = p.alpha_near if nearest <= p.rho else p.alpha_far  # eq. (12)
         self._record(a, target, unit, repels, (rx, ry, rz), alpha, selected)
         length = math.sqrt(rx * rx + ry * ry + rz * rz)
+        q_c: Joints | None = None
+        candidate: Vec3 | None = target
         if distance <= alpha and not contacts:
-            candidate, q_c = target, None
+            pass
         elif length < 1e-9:
             self._event("resultant vanished")
             return "stalled"
         else:  # eq. (11) with "+ P_h"
-            candidate, q_c = self._push_out(*self._saturate((a[0] + alpha * rx / length, a[1] + alpha * ry / length,
-                                                             a[2] + alpha * rz / length)))
+            stepped, q_stepped = self._saturate((a[0] + alpha * rx / length, a[1] + alpha * ry / length,
+                                                 a[2] + alpha * rz / length))
+            candidate, q_c = self._push_out(stepped, q_stepped)
         if candidate is None:
             return "blocked"
         return self._move_to(q_h, candidate, q_c, candidate == target)
 
-    def _ee_near(self, a, within: float) -> list[tuple[int, float]]:
+    def _ee_near(self, a: Vec3, within: float) -> list[tuple[int, float]]:
         """(i, distance) of the obstacles within ``within`` of P_h = ``a``, in index order.
 
         The distance is to the solid cylinder, from above or the side; it moves
         by no more than P_h does, so the bounds kept in ``ee_bounds`` rule most
         obstacles out without measuring them.
         """
-        near, stored, odometer = [], self.ee_bounds.stored, self.ee_odometer
+        near: list[tuple[int, float]] = []
+        stored, odometer = self.ee_bounds.stored, self.ee_odometer
         for i in self.ee_bounds.suspects(odometer, within):
-            x, y, _, height = row = self.rows[i]
-            gap_xy = math.hypot(a[0] - x, a[1] - y) - row[2]
+            x, y, radius, height = self.rows[i]
+            gap_xy = hypot2(a[0] - x, a[1] - y) - radius
             above = a[2] - height
-            gap = math.hypot(gap_xy, above) if gap_xy > 0 and above > 0 else max(gap_xy, above, 0.0)
+            gap = hypot2(gap_xy, above) if gap_xy > 0 and above > 0 else max(max(gap_xy, above), 0.0)
             stored[i] = gap + odometer
             if gap <= within:
                 near.append((i, gap))
         return near
 
-    def _move_to(self, q_h, candidate, q_c, final: bool) -> str:
+    def _move_to(self, q_h: Joints, candidate: Vec3, q_c: Joints | None, final: bool) -> str:
         """Take the step to ``candidate``, lifting or dropping q2 first when the arm would collide (eq. 21)."""
         p, arm = self.params, self.arm
         if q_c is None:
-            q_c = arm.clip_one(*arm.ik_one(*candidate))
+            q_ik = arm.ik_one(candidate[0], candidate[1], candidate[2])
+            q_c = arm.clip_one(q_ik[0], q_ik[1], q_ik[2])
         # The target itself was validated at zero margin; the margins are for the way there.
-        margins = (0.0, 0.0, 0.0) if final else p.margins
+        margins = (0.0, 0.0, 0.0) if final else self.margins
         motion = collision.max_body_motion_one(arm, q_h, q_c)
         odometer = self.body_odometer + motion
         body, gaps = self._body_gaps(q_c, odometer, max(self.hit_reach, 0.5 * motion + p.sweep_margin + motion))
-        hit = next((i for i, gap in gaps if (gap <= self.hit_reach or not self.cull)
-                    and collision.body_hits_one(body, self.rows[i], *margins)), None)
-        if hit is not None:
+        hit = -1
+        for i, gap in gaps:
+            if (gap <= self.hit_reach or not self.cull) and collision.body_hits_one(
+                    body, self.rows[i], margins[0], margins[1], margins[2]):
+                hit = i
+                break
+        if hit >= 0:
             stored = self.body_bounds.stored
-            escape = collision.q2_escape_one(arm, q_h, q_c, self.rows, p.q2_step, self.rng, p.margins,
+            escape = collision.q2_escape_one(arm, q_h, q_c, self.rows, p.q2_step, self.rng, self.margins,
                                              [s - odometer - motion for s in stored], [s - odometer for s in stored])
             if escape is None:
                 self.body_odometer = odometer + motion  # there and back
@@ -439,15 +454,15 @@ class _Run:
             sign = "+" if delta > 0 else "-"
             self._event(f"arm collision with obstacle {hit}: q2 {sign}{i}u")
             q_h = (q_h[0], q_h[1] + delta, q_h[2])
-            self._append(arm.fk_one(*q_h), q_h, odometer + motion + abs(delta))  # back from q_c, then the lift
-            self.clearance_of_last = min(p.margins)  # q2_escape checked the lifted pose with the margins
+            self._append(arm.fk_one(q_h[0], q_h[1], q_h[2]), q_h, odometer + motion + abs(delta))  # back from q_c, then the lift
+            self.clearance_of_last = self.least_margin  # q2_escape checked the lifted pose with the margins
             q_c = (q_c[0], q_c[1] + delta, q_c[2])
-            candidate = arm.fk_one(*q_c)
+            candidate = arm.fk_one(q_c[0], q_c[1], q_c[2])
             final = False
             motion = collision.max_body_motion_one(arm, q_h, q_c)
             odometer = self.body_odometer + motion
             body, gaps = self._body_gaps(q_c, odometer, 0.5 * motion + p.sweep_margin + motion)
-        clear_by = min(margins)  # both ends passed body_hits with at least this clearance
+        clear_by = min(min(margins[0], margins[1]), margins[2])  # both ends passed body_hits with at least this clearance
         if not self._motion_clear(q_h, q_c, motion, gaps, min(clear_by, self.clearance_of_last)):
             self.body_odometer = odometer + motion
             return "blocked"
@@ -455,21 +470,23 @@ class _Run:
         self.clearance_of_last = clear_by
         return "arrived" if final else "moved"
 
-    def _body_gaps(self, q, odometer: float, within: float):
+    def _body_gaps(self, q: Joints, odometer: float, within: float) -> tuple[Body, list[tuple[int, float]]]:
         """The body at q, and (i, distance) of the obstacles whose distance may be ≤ ``within``, measured.
 
         ``odometer`` is the body odometer at q; obstacles whose bound rules
         them out are left unmeasured.
         """
-        body, gaps, stored = None, [], self.body_bounds.stored
+        body = collision.body_one(self.arm, q[0], q[1], q[2])
+        gaps: list[tuple[int, float]] = []
+        stored = self.body_bounds.stored
         for i in self.body_bounds.suspects(odometer, within):
-            body = body or collision.body_one(self.arm, *q)
             gap = collision.body_gap_one(body, self.rows[i])
             stored[i] = gap + odometer
             gaps.append((i, gap))
         return body, gaps
 
-    def _motion_clear(self, q_a, q_b, motion: float, gaps_b, known_clearance: float) -> bool:
+    def _motion_clear(self, q_a: Joints, q_b: Joints, motion: float, gaps_b: list[tuple[int, float]],
+                      known_clearance: float) -> bool:
         """Is the joint-space motion q_a→q_b clear? Cheap when both ends are far enough from everything.
 
         No body point moves more than ``motion`` (``max_body_motion``) along
@@ -486,26 +503,28 @@ class _Run:
         needed = 0.5 * motion + p.sweep_margin
         if needed < known_clearance:
             return True
-        body_a = None
+        body_a: Body | None = None
         for i, gap_b in gaps_b:
             if gap_b > needed + motion and self.cull:
                 continue
-            body_a = body_a or collision.body_one(arm, *q_a)
+            if body_a is None:
+                body_a = collision.body_one(arm, q_a[0], q_a[1], q_a[2])
             if gap_b <= needed or collision.body_gap_one(body_a, self.rows[i]) <= needed:
                 return not collision.motion_hits(arm, np.array(q_a + (0.0,)), np.array(q_b + (0.0,)),
                                                  self.obstacles, p.sweep_margin, p.sweep_spacing)
         return True
 
-    def _saturate(self, point) -> tuple[tuple, tuple]:
+    def _saturate(self, point: Vec3) -> tuple[Vec3, Joints]:
         """Field-pushed points can leave W anywhere; the paper never handles it: saturate the joints.
 
         Returns the point and its joints (q1, q2, q3).
         """
         arm = self.arm
-        q = arm.clip_one(*arm.ik_one(float(point[0]), float(point[1]), float(point[2])))
-        return arm.fk_one(*q), q
+        q_ik = arm.ik_one(point[0], point[1], point[2])
+        q = arm.clip_one(q_ik[0], q_ik[1], q_ik[2])
+        return arm.fk_one(q[0], q[1], q[2]), q
 
-    def _push_out(self, point, q):
+    def _push_out(self, point: Vec3, q: Joints) -> tuple[Vec3 | None, Joints | None]:
         """Move a point that landed inside a grown obstacle onto its surface (the nearer face).
 
         Returns the point and its joints, or (None, None) when it stays inside.
@@ -515,19 +534,19 @@ class _Run:
         a = self.points[-1]
         for attempt in range(4):
             moved = math.sqrt((point[0] - a[0]) ** 2 + (point[1] - a[1]) ** 2 + (point[2] - a[2]) ** 2)
-            inside = None
+            inside = -1
             for i in self.ee_bounds.suspects(self.ee_odometer + moved, reach):
                 if _inside(point, self.rows[i], margin):
-                    inside = self.rows[i]
+                    inside = i
                     break
-            if inside is None:
+            if inside < 0:
                 return point, q
             if attempt == 3:
                 return None, None
-            x, y, radius, height = inside
+            x, y, radius, height = self.rows[inside]
             radius, top = radius + margin + 1e-6, height + margin + 1e-6
             ox, oy = point[0] - x, point[1] - y
-            d = math.hypot(ox, oy)
+            d = hypot2(ox, oy)
             if top - point[2] < radius - d:
                 point = (point[0], point[1], top)
             elif d > 1e-12:
@@ -535,6 +554,7 @@ class _Run:
             else:
                 point = (x + radius, y, point[2])
             point, q = self._saturate(point)
+        return None, None
 
     # ---------------------------------------------------------- paper step
     def _paper_step(self, target) -> str:
@@ -562,7 +582,7 @@ class _Run:
         if distance <= alpha:
             candidate = np.asarray(target, dtype=float)
         else:
-            candidate = np.array(self._saturate(vectors.step(p_h, resultant, alpha))[0])
+            candidate = np.array(list(self._saturate(_floats(vectors.step(p_h, resultant, alpha)))[0]))
         q_c = self._joints(candidate)
         colliding = [i for i, row in enumerate(self.obstacles)
                      if collision.arm_distance_paper(arm, q_c, row, p.arm_margin, as_printed=True)["collides"]]
@@ -655,18 +675,29 @@ class _Run:
         return candidates[keep]
 
     def _straight_line_clear(self, a, b) -> bool:
-        """Can the end effector move from a to b in a straight line, inside W, with the arm clear all along?"""
-        p = self.params
-        d = (float(b[0] - a[0]), float(b[1] - a[1]), float(b[2] - a[2]))
-        if any(collision.entry_one(_floats(a), d, row, p.ee_margin, p.ee_margin) is not None for row in self.rows):
-            return False  # the end effector's own line meets a grown obstacle: the cheapest test first
-        if not virtual_goal.segment_in_workspace(self.arm, a, b):
-            return False
-        if len(self.obstacles) == 0:
-            return True
-        n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / p.sweep_spacing)) + 1)
-        samples = virtual_goal.line_points(a, b, np.linspace(0, 1, n))
-        return not collision.body_hits(self.arm, self.arm.ik(samples, check=False), self.obstacles, *p.margins).any()
+        """Can the end effector move from a to b in a straight line, inside W, with the arm clear all along?
+
+        The tests run cheapest first: the end effector's own line against the
+        grown obstacles, then the arm body every sweep_spacing mm along the
+        line (stopping at the first hit), then W.
+        """
+        p, arm = self.params, self.arm
+        a3, b3 = _floats(a), _floats(b)
+        d = (b3[0] - a3[0], b3[1] - a3[1], b3[2] - a3[2])
+        for row in self.rows:
+            if collision.entry_one(a3, d, row, p.ee_margin, p.ee_margin) is not None:
+                return False
+        length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        n = max(2, int(math.ceil(length / p.sweep_spacing)) + 1)
+        f, f_z, f_ee = self.margins
+        for j in range(n):
+            t = j / (n - 1)
+            q = arm.ik_one(a3[0] + t * d[0], a3[1] + t * d[1], a3[2] + t * d[2])
+            body = collision.body_one(arm, q[0], q[1], q[2])
+            for row in self.rows:
+                if collision.body_hits_one(body, row, f, f_z, f_ee):
+                    return False
+        return virtual_goal.segment_in_workspace(arm, np.array(a3), np.array(b3))
 
     # ------------------------------------------------------------ helpers
     def _joints(self, point) -> np.ndarray:
@@ -674,27 +705,27 @@ class _Run:
         q[:3] = self.arm.clip(self.arm.ik(point, check=False))
         return q
 
-    def _append(self, point, q, body_odometer: float | None = None) -> None:
+    def _append(self, point, q, body_odometer: float = -1.0) -> None:
         """Add a pose: P_h and (q1, q2, q3) as float tuples, and advance the odometers to it.
 
         ``body_odometer`` is the body odometer at the new pose when the caller
-        has counted it; by default the motion from the last pose is added.
+        has counted it; by default (-1) the motion from the last pose is added.
         """
-        point, q = _floats(point), _floats(q)
+        p_new, q_new = _floats(point), _floats(q)
         if self.points:
             h = self.points[-1]
-            self.ee_odometer += math.sqrt((point[0] - h[0]) ** 2 + (point[1] - h[1]) ** 2 + (point[2] - h[2]) ** 2)
-            if body_odometer is None:
-                body_odometer = self.body_odometer + collision.max_body_motion_one(self.arm, self.q[-1], q)
+            self.ee_odometer += math.sqrt((p_new[0] - h[0]) ** 2 + (p_new[1] - h[1]) ** 2 + (p_new[2] - h[2]) ** 2)
+            if body_odometer < 0.0:
+                body_odometer = self.body_odometer + collision.max_body_motion_one(self.arm, self.q[-1], q_new)
             self.body_odometer = body_odometer
-        self.points.append(point)
-        self.q.append(q)
+        self.points.append(p_new)
+        self.q.append(q_new)
 
     def _distance_to_target(self) -> float:
         t, h = self.targets[-1][0], self.points[-1]
         return math.sqrt((t[0] - h[0]) ** 2 + (t[1] - h[1]) ** 2 + (t[2] - h[2]) ** 2)
 
-    def _record(self, p_h, target, attract, repels, resultant, alpha, selected) -> None:
+    def _record(self, p_h, target, attract, repels, resultant, alpha: float, selected) -> None:
         self.trace.rows.append((self.steps, p_h, target, attract, repels, resultant, alpha, selected,
                                 self.pending_events))
         self.pending_events = []
@@ -702,6 +733,9 @@ class _Run:
     def _event(self, event: str) -> None:
         """Add an event to the last step's record."""
         self.trace.rows[-1][8].append(event)
+
+
+_PARK_SLACK = 60.0  # mm: how far beyond a query's reach an obstacle must be to be parked
 
 
 class _Bounds:
@@ -714,27 +748,25 @@ class _Bounds:
     them. With ``cull`` false every obstacle is a suspect and all is measured.
     """
 
-    SLACK = 60.0  # mm: how far beyond a query's reach an obstacle is parked
-
     def __init__(self, count: int, cull: bool = True):
-        self.stored = [-math.inf] * count
-        self.cull = cull
-        self.active = list(range(count))
-        self.parked_from = math.inf  # the smallest stored value among the parked obstacles
+        self.stored: list[float] = [-math.inf] * count
+        self.cull: bool = cull
+        self.active: list[int] = list(range(count))
+        self.parked_from: float = math.inf  # the smallest stored value among the parked obstacles
 
     def suspects(self, odometer: float, within: float) -> list[int]:
         """Indices (in order) of the obstacles whose distance may be ≤ ``within`` at ``odometer``."""
         if not self.cull:
             return self.active
         if odometer + within >= self.parked_from:
-            limit = odometer + within + self.SLACK
+            limit = odometer + within + _PARK_SLACK
             self.active = [i for i, s in enumerate(self.stored) if s <= limit]
-            self.parked_from = min((s for s in self.stored if s > limit), default=math.inf)
+            self.parked_from = min([s for s in self.stored if s > limit], default=math.inf)
         stored = self.stored
         return [i for i in self.active if stored[i] - odometer <= within]
 
 
-class Trace(Sequence):
+class Trace:
     """``Plan.trace``: one ``StepRecord`` per step, built when it is read.
 
     The planner keeps each step as a tuple of plain floats; turning every one
@@ -756,11 +788,17 @@ class Trace(Sequence):
                           np.array(resultant, dtype=float), float(alpha), tuple(int(i) for i in selected),
                           tuple(events))
 
+    def __iter__(self):
+        return (self[k] for k in range(len(self.rows)))
+
     def __repr__(self) -> str:
         return f"Trace({len(self.rows)} steps)"
 
 
-def _floats(v) -> tuple[float, float, float]:
+Sequence.register(Trace)
+
+
+def _floats(v) -> Vec3:
     return (float(v[0]), float(v[1]), float(v[2]))
 
 

@@ -155,7 +155,8 @@ def _scalar_function_source(name: str, doc: str, args, entries) -> str:
     """Plain-Python (math module) source for one function returning a tuple of ``entries``."""
     printer = PythonCodePrinter({"fully_qualified_modules": True})
     subexpressions, reduced = sp.cse(list(entries), symbols=sp.numbered_symbols("x"))
-    lines = [f"def {name}({', '.join(str(a) for a in args)}):", f'    """{doc}"""']
+    returns = f"tuple[{', '.join(['float'] * len(reduced))}]"  # typed, so that mypyc compiles it to plain C doubles
+    lines = [f"def {name}({', '.join(f'{a}: float' for a in args)}) -> {returns}:", f'    """{doc}"""']
     for symbol, expression in subexpressions:
         lines.append(f"    {symbol} = {printer.doprint(expression)}")
     lines.append(f"    return ({', '.join(printer.doprint(e) for e in reduced)},)")

@@ -1,0 +1,76 @@
+"""The mypyc-compiled planner (setup.py) is the Python source's program: same plans, and an edit always runs."""
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import cylplan
+
+PACKAGE = pathlib.Path(cylplan.__file__).parent
+REPORT = """
+import json, sys
+import cylplan
+out = {"kernel": cylplan.KERNEL, "compiled": cylplan.COMPILED, "planner": cylplan.planner.__file__, "plans": []}
+for seed in range(int(sys.argv[1])):
+    scene = cylplan.random_scene(seed, hard=True)
+    for mode in ("corrected", "paper") if seed < 3 else ("corrected",):
+        plan = cylplan.plan(scene, params=cylplan.PlannerParams(mode=mode), seed=seed)
+        out["plans"].append({"status": plan.status.value, "steps": plan.steps, "points": plan.points.tolist(),
+                             "events": plan.events, "message": plan.message})
+print(json.dumps(out))
+"""
+
+
+def run_report(count: int, env_extra: dict, cwd=None, pythonpath=None) -> dict:
+    env = {key: value for key, value in os.environ.items() if key != "CYLPLAN_PURE_PYTHON"}
+    env.update(env_extra)
+    if pythonpath:
+        env["PYTHONPATH"] = str(pythonpath)
+    done = subprocess.run([sys.executable, "-c", REPORT, str(count)], env=env, cwd=cwd, capture_output=True,
+                          text=True, timeout=300, check=True)
+    return json.loads(done.stdout)
+
+
+def test_the_test_suite_runs_the_compiled_planner_when_make_test_says_so():
+    if os.environ.get("CYLPLAN_EXPECT_COMPILED") != "1":
+        pytest.skip("only `make test` promises a compiled install")
+    assert cylplan.COMPILED, cylplan.KERNEL
+    assert cylplan.planner.__file__.endswith(".so") and cylplan.collision.__file__.endswith(".so")
+
+
+@pytest.mark.skipif(not cylplan.COMPILED, reason="cylplan is installed as plain Python here")
+def test_compiled_and_plain_python_plan_the_same_paths_bit_for_bit():
+    compiled = run_report(25, {})
+    plain = run_report(25, {"CYLPLAN_PURE_PYTHON": "1"})
+    assert compiled["compiled"] and not plain["compiled"]
+    assert plain["planner"].endswith("planner.py") and plain["kernel"] == "plain Python: CYLPLAN_PURE_PYTHON=1"
+    assert len(compiled["plans"]) == len(plain["plans"]) == 28
+    for a, b in zip(compiled["plans"], plain["plans"]):
+        assert (a["status"], a["steps"], a["events"]) == (b["status"], b["steps"], b["events"])
+        np.testing.assert_array_equal(np.array(a["points"]), np.array(b["points"]))
+
+
+@pytest.mark.skipif(not cylplan.COMPILED, reason="cylplan is installed as plain Python here")
+def test_an_edited_source_runs_as_source_until_the_next_install(tmp_path):
+    """A student who edits planner.py sees the edit run, not the stale compiled file."""
+    copy = tmp_path / "cylplan"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    for shared in PACKAGE.parent.glob("cylplan_compiled__mypyc*"):
+        shutil.copy2(shared, tmp_path)
+    as_installed = run_report(1, {}, cwd=tmp_path, pythonpath=tmp_path)
+    assert as_installed["compiled"] and as_installed["planner"].startswith(str(copy))
+    planner = copy / "planner.py"
+    planner.write_text(planner.read_text().replace('return Status.REACHED, "goal reached"',
+                                                   'return Status.REACHED, "goal reached (edited)"'))
+    os.utime(planner, (planner.stat().st_atime, max(so.stat().st_mtime for so in copy.glob("*.so")) + 10))
+    edited = run_report(1, {}, cwd=tmp_path, pythonpath=tmp_path)
+    assert not edited["compiled"] and edited["planner"] == str(planner)
+    assert edited["kernel"].startswith("plain Python: planner edited since the install")
+    assert as_installed["plans"][0]["message"] == "goal reached"
+    assert edited["plans"][0]["message"] == "goal reached (edited)"
