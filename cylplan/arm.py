@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 
 from . import _kinematics
 from .errors import OutOfWorkspace, SceneError
@@ -30,6 +31,7 @@ LENGTH_TOLERANCE = 1e-6  # mm
 ANGLE_TOLERANCE = 1e-9  # rad
 
 
+@mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
 @dataclass(frozen=True)
 class WorkspaceBounds:
     """The workspace W (§2-2): a thick cylindrical-shell sector.
@@ -47,6 +49,44 @@ class WorkspaceBounds:
     q1_max: float
 
 
+class ArmGeometry:
+    """An arm's numbers as plain floats, and its one-configuration kinematics (``Arm.geometry``).
+
+    The planner's inner loop and the scalar collision checks take this rather
+    than the ``Arm``: compiled by mypyc it is a C struct, so reading a2 is a
+    load, not a Python attribute lookup. ``Arm`` builds it from its validated
+    fields; build it no other way.
+    """
+
+    def __init__(self, d1: float, a2: float, a3: float, d4: float, q1_limits: tuple[float, float],
+                 q2_limits: tuple[float, float], q3_limits: tuple[float, float]):
+        self.d1, self.a2, self.a3, self.d4 = d1, a2, a3, d4
+        self.q1_low, self.q1_high = q1_limits
+        self.q2_low, self.q2_high = q2_limits
+        self.q3_low, self.q3_high = q3_limits
+        self.q1_middle: float = 0.5 * (q1_limits[0] + q1_limits[1])
+
+    def ik_one(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """``Arm.ik(check=False)`` for one point: (q1, q2, q3)."""
+        reach = math.sqrt(max(x * x + y * y - self.a2 * self.a2, 0.0))
+        q1 = self.wrap_q1(math.atan2(self.a2 * y - reach * x, self.a2 * x + reach * y))
+        return q1, z + self.a3 - self.d1, reach - self.d4
+
+    def clip_one(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
+        """``Arm.clip`` for one configuration."""
+        return (min(max(q1, self.q1_low), self.q1_high), min(max(q2, self.q2_low), self.q2_high),
+                min(max(q3, self.q3_low), self.q3_high))
+
+    def fk_one(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
+        """``Arm.fk`` for one configuration (eq. 5, the generated code)."""
+        return _kinematics.phi_scalar(q1, q2, q3, self.d1, self.a2, self.a3, self.d4)
+
+    def wrap_q1(self, q1: float) -> float:
+        """Wrap an angle into the turn centred on q1's limit range."""
+        return (q1 - self.q1_middle + math.pi) % (2 * math.pi) - math.pi + self.q1_middle
+
+
+@mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
 @dataclass(frozen=True)
 class Arm:
     """Geometry and joint limits of the paper's arm (DH table in ``cylplan.symbolic``)."""
@@ -60,6 +100,8 @@ class Arm:
     q3_limits: tuple[float, float] = (0.0, 584.2)
     q4_limits: tuple[float, float] = (-math.pi, math.pi)
     _limits: np.ndarray = field(init=False, repr=False, compare=False)
+    #: The same numbers as plain floats, for the planner's inner loop and the scalar checks.
+    geometry: ArmGeometry = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         for name in ("d1", "a2", "a3", "d4"):
@@ -79,6 +121,9 @@ class Arm:
             raise SceneError("arm.a3", self.a3, "must be >= 0 (the gripper hangs a3 below the arm)")
         limits = np.array([self.q1_limits, self.q2_limits, self.q3_limits, self.q4_limits])
         object.__setattr__(self, "_limits", limits)
+        object.__setattr__(self, "geometry", ArmGeometry(float(self.d1), float(self.a2), float(self.a3),
+                                                         float(self.d4), self.q1_limits, self.q2_limits,
+                                                         self.q3_limits))
 
     # ------------------------------------------------------------------ limits
     @property
@@ -160,18 +205,15 @@ class Arm:
 
     def ik_one(self, x: float, y: float, z: float) -> tuple[float, float, float]:
         """``ik(check=False)`` for one point, in plain floats (the planner's inner loop)."""
-        reach = math.sqrt(max(x * x + y * y - self.a2 * self.a2, 0.0))
-        q1 = self._wrap_q1(math.atan2(self.a2 * y - reach * x, self.a2 * x + reach * y))
-        return q1, z + self.a3 - self.d1, reach - self.d4
+        return self.geometry.ik_one(x, y, z)
 
     def clip_one(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
         """``clip`` for one configuration, in plain floats."""
-        (l1, h1), (l2, h2), (l3, h3) = self.q1_limits, self.q2_limits, self.q3_limits
-        return min(max(q1, l1), h1), min(max(q2, l2), h2), min(max(q3, l3), h3)
+        return self.geometry.clip_one(q1, q2, q3)
 
     def fk_one(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
         """``fk`` for one configuration, in plain floats (eq. 5)."""
-        return _kinematics.phi_scalar(q1, q2, q3, self.d1, self.a2, self.a3, self.d4)
+        return self.geometry.fk_one(q1, q2, q3)
 
     def _wrap_q1(self, q1):
         """Wrap angles into the turn centred on q1's limit range."""

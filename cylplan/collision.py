@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from . import obstacles as obs
-from .arm import Arm
+from .arm import Arm, ArmGeometry
 
 # ------------------------------------------------------- end-effector (4-2)
 
@@ -251,8 +251,8 @@ def first_motion_hit(arm: Arm, joints, obstacle_array: np.ndarray, margin: float
         return 0 if body_hits(arm, joints, obstacle_array, margin, margin, margin).any() else None
     rows = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in obstacle_array]
     poses = [(float(q[0]), float(q[1]), float(q[2])) for q in joints.tolist()]
-    for k in suspect_motions(arm, poses, rows, hit_reach(margin, margin, margin)):
-        if motion_meets(arm, poses[k], poses[k + 1], rows, margin, spacing):
+    for k in suspect_motions(arm.geometry, poses, rows, hit_reach(margin, margin, margin)):
+        if motion_meets(arm.geometry, poses[k], poses[k + 1], rows, margin, spacing):
             return k
     return None
 
@@ -378,12 +378,12 @@ def cone_one(a: Vec3, d: Vec3, row: Row, gamma_h: float, margin: float) -> bool:
     return math.acos(cos_phi) - math.asin(radius / distance) <= gamma_h
 
 
-def body_one(arm: Arm, q1: float, q2: float, q3: float) -> Body:
-    """Scalar ``Arm.body``: (carriage x, y, hand x, y, hand z, arm z)."""
+def body_one(g: ArmGeometry, q1: float, q2: float, q3: float) -> Body:
+    """Scalar ``Arm.body`` (g = ``Arm.geometry``): (carriage x, y, hand x, y, hand z, arm z)."""
     c, s = math.cos(q1), math.sin(q1)
-    reach = arm.d4 + q3
-    arm_z = arm.d1 + q2
-    return arm.a2 * c, arm.a2 * s, arm.a2 * c - reach * s, arm.a2 * s + reach * c, arm_z - arm.a3, arm_z
+    reach = g.d4 + q3
+    arm_z = g.d1 + q2
+    return g.a2 * c, g.a2 * s, g.a2 * c - reach * s, g.a2 * s + reach * c, arm_z - g.a3, arm_z
 
 
 def _segment_gap_sq(cx: float, cy: float, ax: float, ay: float, bx: float, by: float) -> float:
@@ -406,9 +406,9 @@ def body_hits_one(body: Body, row: Row, arm_margin: float, arm_margin_z: float, 
     return dx * dx + dy * dy <= r_ee * r_ee and arm_z >= 0.0 and hand_z <= height + ee_margin
 
 
-def max_body_motion_one(arm: Arm, q0: Joints, q1: Joints) -> float:
+def max_body_motion_one(g: ArmGeometry, q0: Joints, q1: Joints) -> float:
     """Scalar ``max_body_motion`` for one motion q0→q1."""
-    reach = hypot2(arm.a2, arm.d4 + max(q0[2], q1[2]))
+    reach = hypot2(g.a2, g.d4 + max(q0[2], q1[2]))
     return reach * abs(q1[0] - q0[0]) + abs(q1[1] - q0[1]) + abs(q1[2] - q0[2])
 
 
@@ -435,7 +435,7 @@ def hit_reach(arm_margin: float, arm_margin_z: float, ee_margin: float) -> float
     return max(hypot2(arm_margin, arm_margin_z), hypot2(ee_margin, ee_margin)) + 1e-6
 
 
-def q2_escape_one(arm: Arm, q_now: Joints, q_next: Joints, rows: list[Row], u: float, rng: np.random.Generator,
+def q2_escape_one(g: ArmGeometry, q_now: Joints, q_next: Joints, rows: list[Row], u: float, rng: np.random.Generator,
                   margins: tuple[float, float, float], gaps_now: list[float] | None = None,
                   gaps_next: list[float] | None = None) -> tuple[float, int] | None:
     """Scalar ``q2_escape`` over obstacle ``rows``: the same answer for the same ``rng`` state.
@@ -445,7 +445,7 @@ def q2_escape_one(arm: Arm, q_now: Joints, q_next: Joints, rows: list[Row], u: f
     body point by |Δq2|, so an obstacle whose bound exceeds ``hit_reach`` + |Δq2|
     cannot be hit by that lift and is not tested.
     """
-    low, high = arm.q2_limits
+    low, high = g.q2_low, g.q2_high
     count = int(math.ceil((high - low) / u))
     signs: list[float] = np.where(rng.random(count) < 0.5, 1.0, -1.0).tolist()
     reach = hit_reach(margins[0], margins[1], margins[2])
@@ -464,12 +464,12 @@ def q2_escape_one(arm: Arm, q_now: Joints, q_next: Joints, rows: list[Row], u: f
             for k in range(n):
                 if gaps_now[k] <= within:
                     if body_now is None:
-                        body_now = body_one(arm, q1_now, q2_now + delta, q3_now)
+                        body_now = body_one(g, q1_now, q2_now + delta, q3_now)
                     if body_hits_one(body_now, rows[k], margins[0], margins[1], margins[2]):
                         break
                 if gaps_next[k] <= within:
                     if body_next is None:
-                        body_next = body_one(arm, q1_next, q2_next + delta, q3_next)
+                        body_next = body_one(g, q1_next, q2_next + delta, q3_next)
                     if body_hits_one(body_next, rows[k], margins[0], margins[1], margins[2]):
                         break
             else:
@@ -477,7 +477,7 @@ def q2_escape_one(arm: Arm, q_now: Joints, q_next: Joints, rows: list[Row], u: f
     return None
 
 
-def suspect_motions(arm: Arm, poses: list[Joints], rows: list[Row], reach: float) -> list[int]:
+def suspect_motions(g: ArmGeometry, poses: list[Joints], rows: list[Row], reach: float) -> list[int]:
     """Indices k of the motions poses[k]→poses[k+1] that could bring the body within ``reach`` of an obstacle.
 
     No body point moves more than ``max_body_motion`` along a motion, so every
@@ -487,24 +487,24 @@ def suspect_motions(arm: Arm, poses: list[Joints], rows: list[Row], reach: float
     """
     gaps: list[float] = []
     for q in poses:
-        body = body_one(arm, q[0], q[1], q[2])
+        body = body_one(g, q[0], q[1], q[2])
         gap = math.inf
         for row in rows:
             gap = min(gap, body_gap_one(body, row))
         gaps.append(gap)
     suspects: list[int] = []
     for k in range(len(poses) - 1):
-        if min(gaps[k], gaps[k + 1]) <= 0.5 * max_body_motion_one(arm, poses[k], poses[k + 1]) + reach:
+        if min(gaps[k], gaps[k + 1]) <= 0.5 * max_body_motion_one(g, poses[k], poses[k + 1]) + reach:
             suspects.append(k)
     return suspects
 
 
-def motion_meets(arm: Arm, q0: Joints, q1: Joints, rows: list[Row], margin: float, spacing: float) -> bool:
+def motion_meets(g: ArmGeometry, q0: Joints, q1: Joints, rows: list[Row], margin: float, spacing: float) -> bool:
     """Does the body meet an obstacle grown by ``margin`` at samples of q0→q1 where no point moves more than ``spacing``?"""
-    count = max(1, int(math.ceil(max_body_motion_one(arm, q0, q1) / spacing)))
+    count = max(1, int(math.ceil(max_body_motion_one(g, q0, q1) / spacing)))
     for j in range(count + 1):
         t = j / count
-        body = body_one(arm, q0[0] + t * (q1[0] - q0[0]), q0[1] + t * (q1[1] - q0[1]), q0[2] + t * (q1[2] - q0[2]))
+        body = body_one(g, q0[0] + t * (q1[0] - q0[0]), q0[1] + t * (q1[1] - q0[1]), q0[2] + t * (q1[2] - q0[2]))
         for row in rows:
             if body_hits_one(body, row, margin, margin, margin):
                 return True

@@ -31,16 +31,19 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import pathlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from enum import Enum
+from typing import SupportsIndex
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 
 from . import collision, vectors, virtual_goal
-from .arm import Arm
+from .arm import Arm, ArmGeometry
 from .collision import Body, Joints, Row, Vec3, hypot2
 from .errors import FieldError, ParameterError
 from .joints import exact_joint_solve
@@ -60,6 +63,7 @@ class Status(str, Enum):
     COLLIDED = "collided"                # paper mode only: its path runs through an obstacle
 
 
+@mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
 @dataclass(frozen=True)
 class PlannerParams:
     """Every planner parameter, with its unit. Lengths in mm, angles in radians."""
@@ -89,10 +93,16 @@ class PlannerParams:
             raise ParameterError("mode", self.mode, 'must be "corrected" or "paper"')
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("mode", "escape"):
+            if f.name == "mode":
+                continue
+            if f.name == "escape":
+                if not isinstance(value, bool):
+                    raise ParameterError(f.name, value, "must be True or False")
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ParameterError(f.name, value, "must be a finite number")
+            if f.type in ("int", int) and not isinstance(value, int):
+                raise ParameterError(f.name, value, "must be a whole number (a count)")
             if value < 0 or (value == 0 and f.name not in ("k_rep", "arm_margin", "arm_margin_z", "ee_margin", "max_escapes")):
                 raise ParameterError(f.name, value, "must be > 0" if f.name not in ("k_rep",) else "must be >= 0")
         if self.alpha_near > self.alpha_far:
@@ -115,6 +125,7 @@ class PlannerParams:
         return (self.arm_margin, self.arm_margin_z, self.ee_margin)
 
 
+@mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
 @dataclass(frozen=True)
 class StepRecord:
     """One planner step, for the step explorer and for teaching."""
@@ -130,6 +141,39 @@ class StepRecord:
     events: tuple = ()          #: "arm collision with obstacle 3: q2 +6u", "virtual goal set", "stall", …
 
 
+class Trace:
+    """``Plan.trace``: one ``StepRecord`` per step, built when it is read.
+
+    The planner keeps each step as a tuple of plain floats; turning every one
+    into arrays would cost more than the step itself.
+    """
+
+    def __init__(self, rows=None):
+        self.rows = rows if rows is not None else []
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[j] for j in range(*k.indices(len(self.rows)))]
+        index, point, target, attract, repels, resultant, alpha, selected, events = self.rows[k]
+        return StepRecord(index, np.array(point, dtype=float), np.array(target, dtype=float),
+                          np.array(attract, dtype=float), tuple((int(i), np.array(v, dtype=float)) for i, v in repels),
+                          np.array(resultant, dtype=float), float(alpha), tuple(int(i) for i in selected),
+                          tuple(events))
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self.rows)))
+
+    def __repr__(self) -> str:
+        return f"Trace({len(self.rows)} steps)"
+
+
+Sequence.register(Trace)
+
+
+@mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
 @dataclass
 class Plan:
     """The result of ``plan``: a status, the path and its joint sets, and how it was found."""
@@ -225,15 +269,15 @@ def _array_of_rows(value, width: int, field_name: str, form: str) -> np.ndarray:
     return rows
 
 
-def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: int = 0) -> Plan:
+def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: SupportsIndex = 0) -> Plan:
     """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path."""
-    return _plan(scene, arm or scene.arm, params or PlannerParams(), seed, cull=True)
+    return _plan(scene, arm or scene.arm, params or PlannerParams(), operator.index(seed), cull=True)
 
 
 def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) -> Plan:
     """``plan``; with ``cull=False`` every test is computed, none ruled out by a distance bound."""
     started = time.perf_counter()
-    run = _Run(scene, arm, params, np.random.default_rng(seed), cull)
+    run = _Run(scene, arm, params, seed, cull)
     status, message = run.execute()
     points = np.array(run.points)
     joints = exact_joint_solve(arm, points)  # §5-1: the exact solve, not eq. (28)-(30)
@@ -243,7 +287,8 @@ def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) 
                 mode=params.mode, message=message, escapes=run.escapes)
 
 
-def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None, seed: int = 0) -> StepRecord:
+def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None,
+             seed: SupportsIndex = 0) -> StepRecord:
     """The vectors of one planner step taken at ``p_h`` toward ``target`` (default: the goal), as a ``StepRecord``.
 
     Runs exactly the step the planner runs (paper or corrected, per
@@ -252,7 +297,7 @@ def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None
     params = params or PlannerParams()
     p_h = np.asarray(p_h, dtype=float)
     target = scene.goal if target is None else np.asarray(target, dtype=float)
-    run = _Run(scene, scene.arm, params, np.random.default_rng(seed))
+    run = _Run(scene, scene.arm, params, operator.index(seed))
     run._append(p_h, scene.arm.ik(p_h))
     run.steps = 1
     if params.mode == "paper":
@@ -292,8 +337,10 @@ class _Run:
     (``cull=False`` computes everything, and a test compares the two).
     """
 
-    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, rng: np.random.Generator, cull: bool = True):
-        self.scene, self.arm, self.params, self.rng = scene, arm, params, rng
+    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool = True):
+        self.scene, self.arm, self.params, self.seed = scene, arm, params, seed
+        self.geometry: ArmGeometry = arm.geometry
+        self._rng: np.random.Generator | None = None
         self.obstacles = scene.obstacle_array
         self.rows: list[Row] = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in self.obstacles]
         self.paper: bool = params.mode == "paper"
@@ -310,12 +357,31 @@ class _Run:
         self.pending_events: list[str] = []
         margins = params.margins
         self.margins: tuple[float, float, float] = margins
+        # The parameters the inner loop reads, as typed attributes (PlannerParams is a plain Python class).
+        self.rho: float = params.rho
+        self.ee_margin: float = params.ee_margin
+        self.cone_half_angle: float = params.cone_half_angle
+        self.k_rep: float = params.k_rep
+        self.alpha_near: float = params.alpha_near
+        self.alpha_far: float = params.alpha_far
+        self.sweep_margin: float = params.sweep_margin
+        self.sweep_spacing: float = params.sweep_spacing
+        self.q2_step: float = params.q2_step
+        self.max_steps: int = params.max_steps
+        self.stall_window: int = params.stall_window
         self.hit_reach: float = collision.hit_reach(margins[0], margins[1], margins[2])
         self.least_margin: float = min(margins)
         self.ee_bounds = _Bounds(len(self.rows), cull)
         self.body_bounds = _Bounds(len(self.rows), cull)
         self.ee_odometer: float = 0.0    # how far P_h may have moved since the start, along every pose visited
         self.body_odometer: float = 0.0  # how far any body point may have moved, every pose evaluated counted
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The run's random generator, from ``seed``; made on first use (most plans draw nothing)."""
+        if self._rng is None:
+            self._rng = np.random.default_rng(self.seed)
+        return self._rng
 
     # ------------------------------------------------------------ the loop
     def execute(self) -> tuple[Status, str]:
@@ -327,7 +393,7 @@ class _Run:
             return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
         best, since_best = self._distance_to_target(), 0
         p = self.params
-        while self.steps < p.max_steps:
+        while self.steps < self.max_steps:
             target, kind = self.targets[-1]
             if self.points[-1] == target:  # already there (start == goal, or a waypoint hit exactly)
                 outcome = "arrived"
@@ -344,24 +410,23 @@ class _Run:
                 best, since_best = self._distance_to_target(), 0
                 continue
             distance = self._distance_to_target()
-            if distance < best - 0.5 * p.alpha_near:
+            if distance < best - 0.5 * self.alpha_near:
                 best, since_best = distance, 0
             else:
                 since_best += 1
-            if outcome == "blocked" or since_best >= p.stall_window:
+            if outcome == "blocked" or since_best >= self.stall_window:
                 reason = "arm blocked" if outcome == "blocked" else "stall"
                 self.pending_events.append(reason)
                 if self.paper or not p.escape or self.escapes >= p.max_escapes or not self._escape():
                     status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
                     return status, f"{reason} at step {self.steps} after {self.escapes} escapes"
                 best, since_best = self._distance_to_target(), 0
-        return Status.STEP_LIMIT, f"{p.max_steps} steps taken without reaching the goal"
+        return Status.STEP_LIMIT, f"{self.max_steps} steps taken without reaching the goal"
 
     # ------------------------------------------------------ corrected step
     # The inner loop runs on plain floats (collision.*_one, Arm.*_one): among a
     # handful of obstacles numpy's per-call overhead would cost ten times the maths.
     def _corrected_step(self, target: Vec3) -> str:
-        p = self.params
         a, q_h = self.points[-1], self.q[-1]
         d = (target[0] - a[0], target[1] - a[1], target[2] - a[2])  # attract vector P_h→P_g (eq. 6)
         distance = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -370,26 +435,26 @@ class _Run:
         repels: list[tuple[int, Vec3]] = []
         contacts: list[float] = []
         rx, ry, rz = unit  # resultant R (eq. 10), starting from the unit attract vector
-        reach = p.rho + p.ee_margin  # an obstacle farther than this can neither repel nor shorten the step
+        reach = self.rho + self.ee_margin  # an obstacle farther than this can neither repel nor shorten the step
         nearest = math.inf
         for i, gap in self._ee_near(a, reach):
             nearest = min(nearest, gap)
             row = self.rows[i]
-            if not collision.cone_one(a, d, row, p.cone_half_angle, p.ee_margin):  # eq. (22)
+            if not collision.cone_one(a, d, row, self.cone_half_angle, self.ee_margin):  # eq. (22)
                 continue
             selected.append(i)
-            entry = collision.entry_one(a, d, row, p.ee_margin, p.ee_margin)  # eq. (15)-(17), exact
+            entry = collision.entry_one(a, d, row, self.ee_margin, self.ee_margin)  # eq. (15)-(17), exact
             if entry is None:
                 continue
             t, normal = entry
             d_a = t * distance  # eq. (9)
             contacts.append(d_a)
             nearest = min(nearest, d_a)
-            if d_a <= p.rho:  # corrected eq. (7)-(8): along the normal, weight k_rep(rho/D_a - 1)
-                w = p.k_rep * (p.rho / max(d_a, 1e-9) - 1.0)
+            if d_a <= self.rho:  # corrected eq. (7)-(8): along the normal, weight k_rep(rho/D_a - 1)
+                w = self.k_rep * (self.rho / max(d_a, 1e-9) - 1.0)
                 repels.append((i, (w * normal[0], w * normal[1], w * normal[2])))
                 rx, ry, rz = rx + w * normal[0], ry + w * normal[1], rz + w * normal[2]
-        alpha = p.alpha_near if nearest <= p.rho else p.alpha_far  # eq. (12)
+        alpha = self.alpha_near if nearest <= self.rho else self.alpha_far  # eq. (12)
         self._record(a, target, unit, repels, (rx, ry, rz), alpha, selected)
         length = math.sqrt(rx * rx + ry * ry + rz * rz)
         q_c: Joints | None = None
@@ -428,15 +493,15 @@ class _Run:
 
     def _move_to(self, q_h: Joints, candidate: Vec3, q_c: Joints | None, final: bool) -> str:
         """Take the step to ``candidate``, lifting or dropping q2 first when the arm would collide (eq. 21)."""
-        p, arm = self.params, self.arm
+        g = self.geometry
         if q_c is None:
-            q_ik = arm.ik_one(candidate[0], candidate[1], candidate[2])
-            q_c = arm.clip_one(q_ik[0], q_ik[1], q_ik[2])
+            q_ik = g.ik_one(candidate[0], candidate[1], candidate[2])
+            q_c = g.clip_one(q_ik[0], q_ik[1], q_ik[2])
         # The target itself was validated at zero margin; the margins are for the way there.
         margins = (0.0, 0.0, 0.0) if final else self.margins
-        motion = collision.max_body_motion_one(arm, q_h, q_c)
+        motion = collision.max_body_motion_one(g, q_h, q_c)
         odometer = self.body_odometer + motion
-        body, gaps = self._body_gaps(q_c, odometer, max(self.hit_reach, 0.5 * motion + p.sweep_margin + motion))
+        body, gaps = self._body_gaps(q_c, odometer, max(self.hit_reach, 0.5 * motion + self.sweep_margin + motion))
         hit = -1
         for i, gap in gaps:
             if (gap <= self.hit_reach or not self.cull) and collision.body_hits_one(
@@ -445,7 +510,7 @@ class _Run:
                 break
         if hit >= 0:
             stored = self.body_bounds.stored
-            escape = collision.q2_escape_one(arm, q_h, q_c, self.rows, p.q2_step, self.rng, self.margins,
+            escape = collision.q2_escape_one(g, q_h, q_c, self.rows, self.q2_step, self.rng, self.margins,
                                              [s - odometer - motion for s in stored], [s - odometer for s in stored])
             if escape is None:
                 self.body_odometer = odometer + motion  # there and back
@@ -454,14 +519,14 @@ class _Run:
             sign = "+" if delta > 0 else "-"
             self._event(f"arm collision with obstacle {hit}: q2 {sign}{i}u")
             q_h = (q_h[0], q_h[1] + delta, q_h[2])
-            self._append(arm.fk_one(q_h[0], q_h[1], q_h[2]), q_h, odometer + motion + abs(delta))  # back from q_c, then the lift
+            self._append(g.fk_one(q_h[0], q_h[1], q_h[2]), q_h, odometer + motion + abs(delta))  # back from q_c, then the lift
             self.clearance_of_last = self.least_margin  # q2_escape checked the lifted pose with the margins
             q_c = (q_c[0], q_c[1] + delta, q_c[2])
-            candidate = arm.fk_one(q_c[0], q_c[1], q_c[2])
+            candidate = g.fk_one(q_c[0], q_c[1], q_c[2])
             final = False
-            motion = collision.max_body_motion_one(arm, q_h, q_c)
+            motion = collision.max_body_motion_one(g, q_h, q_c)
             odometer = self.body_odometer + motion
-            body, gaps = self._body_gaps(q_c, odometer, 0.5 * motion + p.sweep_margin + motion)
+            body, gaps = self._body_gaps(q_c, odometer, 0.5 * motion + self.sweep_margin + motion)
         clear_by = min(min(margins[0], margins[1]), margins[2])  # both ends passed body_hits with at least this clearance
         if not self._motion_clear(q_h, q_c, motion, gaps, min(clear_by, self.clearance_of_last)):
             self.body_odometer = odometer + motion
@@ -476,7 +541,7 @@ class _Run:
         ``odometer`` is the body odometer at q; obstacles whose bound rules
         them out are left unmeasured.
         """
-        body = collision.body_one(self.arm, q[0], q[1], q[2])
+        body = collision.body_one(self.geometry, q[0], q[1], q[2])
         gaps: list[tuple[int, float]] = []
         stored = self.body_bounds.stored
         for i in self.body_bounds.suspects(odometer, within):
@@ -499,8 +564,8 @@ class _Run:
         farther than needed from q_a); failing that the body is sampled every
         sweep_spacing mm.
         """
-        p, arm = self.params, self.arm
-        needed = 0.5 * motion + p.sweep_margin
+        arm = self.arm
+        needed = 0.5 * motion + self.sweep_margin
         if needed < known_clearance:
             return True
         body_a: Body | None = None
@@ -508,10 +573,10 @@ class _Run:
             if gap_b > needed + motion and self.cull:
                 continue
             if body_a is None:
-                body_a = collision.body_one(arm, q_a[0], q_a[1], q_a[2])
+                body_a = collision.body_one(self.geometry, q_a[0], q_a[1], q_a[2])
             if gap_b <= needed or collision.body_gap_one(body_a, self.rows[i]) <= needed:
                 return not collision.motion_hits(arm, np.array(q_a + (0.0,)), np.array(q_b + (0.0,)),
-                                                 self.obstacles, p.sweep_margin, p.sweep_spacing)
+                                                 self.obstacles, self.sweep_margin, self.sweep_spacing)
         return True
 
     def _saturate(self, point: Vec3) -> tuple[Vec3, Joints]:
@@ -519,10 +584,10 @@ class _Run:
 
         Returns the point and its joints (q1, q2, q3).
         """
-        arm = self.arm
-        q_ik = arm.ik_one(point[0], point[1], point[2])
-        q = arm.clip_one(q_ik[0], q_ik[1], q_ik[2])
-        return arm.fk_one(q[0], q[1], q[2]), q
+        g = self.geometry
+        q_ik = g.ik_one(point[0], point[1], point[2])
+        q = g.clip_one(q_ik[0], q_ik[1], q_ik[2])
+        return g.fk_one(q[0], q[1], q[2]), q
 
     def _push_out(self, point: Vec3, q: Joints) -> tuple[Vec3 | None, Joints | None]:
         """Move a point that landed inside a grown obstacle onto its surface (the nearer face).
@@ -692,8 +757,8 @@ class _Run:
         f, f_z, f_ee = self.margins
         for j in range(n):
             t = j / (n - 1)
-            q = arm.ik_one(a3[0] + t * d[0], a3[1] + t * d[1], a3[2] + t * d[2])
-            body = collision.body_one(arm, q[0], q[1], q[2])
+            q = self.geometry.ik_one(a3[0] + t * d[0], a3[1] + t * d[1], a3[2] + t * d[2])
+            body = collision.body_one(self.geometry, q[0], q[1], q[2])
             for row in self.rows:
                 if collision.body_hits_one(body, row, f, f_z, f_ee):
                     return False
@@ -716,7 +781,7 @@ class _Run:
             h = self.points[-1]
             self.ee_odometer += math.sqrt((p_new[0] - h[0]) ** 2 + (p_new[1] - h[1]) ** 2 + (p_new[2] - h[2]) ** 2)
             if body_odometer < 0.0:
-                body_odometer = self.body_odometer + collision.max_body_motion_one(self.arm, self.q[-1], q_new)
+                body_odometer = self.body_odometer + collision.max_body_motion_one(self.geometry, self.q[-1], q_new)
             self.body_odometer = body_odometer
         self.points.append(p_new)
         self.q.append(q_new)
@@ -726,13 +791,15 @@ class _Run:
         return math.sqrt((t[0] - h[0]) ** 2 + (t[1] - h[1]) ** 2 + (t[2] - h[2]) ** 2)
 
     def _record(self, p_h, target, attract, repels, resultant, alpha: float, selected) -> None:
-        self.trace.rows.append((self.steps, p_h, target, attract, repels, resultant, alpha, selected,
-                                self.pending_events))
+        # Tuples only: the garbage collector stops tracking tuples of plain values, lists it scans forever.
+        self.trace.rows.append((self.steps, p_h, target, attract, tuple(repels), resultant, alpha, tuple(selected),
+                                tuple(self.pending_events)))
         self.pending_events = []
 
     def _event(self, event: str) -> None:
         """Add an event to the last step's record."""
-        self.trace.rows[-1][8].append(event)
+        row = self.trace.rows[-1]
+        self.trace.rows[-1] = row[:8] + (row[8] + (event,),)
 
 
 _PARK_SLACK = 60.0  # mm: how far beyond a query's reach an obstacle must be to be parked
@@ -764,38 +831,6 @@ class _Bounds:
             self.parked_from = min([s for s in self.stored if s > limit], default=math.inf)
         stored = self.stored
         return [i for i in self.active if stored[i] - odometer <= within]
-
-
-class Trace:
-    """``Plan.trace``: one ``StepRecord`` per step, built when it is read.
-
-    The planner keeps each step as a tuple of plain floats; turning every one
-    into arrays would cost more than the step itself.
-    """
-
-    def __init__(self, rows=None):
-        self.rows = rows if rows is not None else []
-
-    def __len__(self) -> int:
-        return len(self.rows)
-
-    def __getitem__(self, k):
-        if isinstance(k, slice):
-            return [self[j] for j in range(*k.indices(len(self.rows)))]
-        index, point, target, attract, repels, resultant, alpha, selected, events = self.rows[k]
-        return StepRecord(index, np.array(point, dtype=float), np.array(target, dtype=float),
-                          np.array(attract, dtype=float), tuple((int(i), np.array(v, dtype=float)) for i, v in repels),
-                          np.array(resultant, dtype=float), float(alpha), tuple(int(i) for i in selected),
-                          tuple(events))
-
-    def __iter__(self):
-        return (self[k] for k in range(len(self.rows)))
-
-    def __repr__(self) -> str:
-        return f"Trace({len(self.rows)} steps)"
-
-
-Sequence.register(Trace)
 
 
 def _floats(v) -> Vec3:

@@ -181,12 +181,12 @@ def test_scalar_body_checks_match_the_vectorised_ones(arm, rng):
 
     rows = cylplan.Scene.example("trap-near-core").obstacle_array
     for q in random_joints(arm, rng, 500):
-        body = collision.body_one(arm, *q[:3])
+        body = collision.body_one(arm.geometry, *q[:3])
         for margins in ((0.0, 0.0, 0.0), (10.0, 7.0, 5.0)):
             expected = collision.body_hits(arm, q, rows, *margins)
             assert [collision.body_hits_one(body, tuple(r), *margins) for r in rows] == list(expected)
         other = rng.uniform(arm.limits[:, 0], arm.limits[:, 1])
-        assert collision.max_body_motion_one(arm, tuple(q[:3]), tuple(other[:3])) == \
+        assert collision.max_body_motion_one(arm.geometry, tuple(q[:3]), tuple(other[:3])) == \
             pytest.approx(float(collision.max_body_motion(arm, q, other)))
         gap = min(collision.body_gap_one(body, tuple(r)) for r in rows)
         assert gap == pytest.approx(max(0.0, float(body_clearance(arm, q[None], rows)[0])), abs=1e-9)
@@ -195,7 +195,7 @@ def test_scalar_body_checks_match_the_vectorised_ones(arm, rng):
 def test_every_hit_lies_within_hit_reach_of_the_obstacle(arm, rng):
     rows = cylplan.random_scene(3).obstacle_array
     q = random_joints(arm, rng, 2000)
-    gaps = np.array([[collision.body_gap_one(collision.body_one(arm, *map(float, qk[:3])), tuple(map(float, r)))
+    gaps = np.array([[collision.body_gap_one(collision.body_one(arm.geometry, *map(float, qk[:3])), tuple(map(float, r)))
                       for r in rows] for qk in q])
     for margins in ((0.0, 0.0, 0.0), (10.0, 10.0, 5.0), (3.0, 12.0, 8.0)):
         hits = collision.body_hits(arm, q, rows, *margins)
@@ -230,10 +230,10 @@ def test_scalar_q2_escape_is_the_vectorised_one(arm, rng):
         q_next = q_now + np.append(rng.normal(0, [0.05, 5, 10]), 0.0)
         q_next = arm.clip(q_next)
         expected = collision.q2_escape(arm, q_now, q_next, rows, 5.0, np.random.default_rng(seed), margins)
-        plain = collision.q2_escape_one(arm, tuple(q_now[:3]), tuple(q_next[:3]), [tuple(r) for r in rows], 5.0,
+        plain = collision.q2_escape_one(arm.geometry, tuple(q_now[:3]), tuple(q_next[:3]), [tuple(r) for r in rows], 5.0,
                                         np.random.default_rng(seed), margins)
-        body_now, body_next = collision.body_one(arm, *q_now[:3]), collision.body_one(arm, *q_next[:3])
-        bounded = collision.q2_escape_one(arm, tuple(q_now[:3]), tuple(q_next[:3]), [tuple(r) for r in rows], 5.0,
+        body_now, body_next = collision.body_one(arm.geometry, *q_now[:3]), collision.body_one(arm.geometry, *q_next[:3])
+        bounded = collision.q2_escape_one(arm.geometry, tuple(q_now[:3]), tuple(q_next[:3]), [tuple(r) for r in rows], 5.0,
                                           np.random.default_rng(seed), margins,
                                           [collision.body_gap_one(body_now, tuple(r)) for r in rows],
                                           [collision.body_gap_one(body_next, tuple(r)) for r in rows])

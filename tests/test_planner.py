@@ -65,7 +65,7 @@ def test_joints_are_the_exact_solve(plans):
 
 def test_same_seed_same_path_bit_for_bit():
     scene = cylplan.Scene.example("trap-near-core")
-    a, b = cylplan.plan(scene, seed=5), cylplan.plan(scene, seed=5)
+    a, b = cylplan.plan(scene, seed=5), cylplan.plan(scene, seed=np.int64(5))  # any integer type will do
     assert a.points.tobytes() == b.points.tobytes() and a.joints.tobytes() == b.joints.tobytes()
 
 
@@ -137,7 +137,8 @@ def test_arm_blocked_status():
 
 
 @pytest.mark.parametrize("field, value", [("rho", -1.0), ("alpha_far", float("nan")), ("mode", "fast"),
-                                          ("sweep_margin", 0.5), ("alpha_near", 50.0)])
+                                          ("sweep_margin", 0.5), ("alpha_near", 50.0), ("rho", "60"),
+                                          ("max_steps", 100.5), ("escape", "no"), ("q2_step", np.float32(5))])
 def test_bad_params_name_the_field(field, value):
     with pytest.raises(cylplan.ParameterError) as info:
         cylplan.PlannerParams(**{field: value})
