@@ -65,6 +65,10 @@ class ArmGeometry:
         self.q2_low, self.q2_high = q2_limits
         self.q3_low, self.q3_high = q3_limits
         self.q1_middle: float = 0.5 * (q1_limits[0] + q1_limits[1])
+        self.r_inner: float = math.hypot(a2, d4 + q3_limits[0])  # W's bands, as in workspace_bounds
+        self.r_outer: float = math.hypot(a2, d4 + q3_limits[1])
+        self.z_min: float = d1 + q2_limits[0] - a3
+        self.z_max: float = d1 + q2_limits[1] - a3
 
     def ik_one(self, x: float, y: float, z: float) -> tuple[float, float, float]:
         """``Arm.ik(check=False)`` for one point: (q1, q2, q3)."""
@@ -84,6 +88,36 @@ class ArmGeometry:
     def wrap_q1(self, q1: float) -> float:
         """Wrap an angle into the turn centred on q1's limit range."""
         return (q1 - self.q1_middle + math.pi) % (2 * math.pi) - math.pi + self.q1_middle
+
+    def in_workspace_one(self, x: float, y: float, z: float) -> bool:
+        """``Arm.in_workspace`` for one point: the radial band, the height band and the q1 sector."""
+        tol, atol = LENGTH_TOLERANCE, ANGLE_TOLERANCE
+        r = math.sqrt(x * x + y * y)
+        if not (self.r_inner - tol <= r <= self.r_outer + tol and self.z_min - tol <= z <= self.z_max + tol):
+            return False
+        q1 = self.ik_one(x, y, z)[0]
+        return self.q1_low - atol <= q1 <= self.q1_high + atol
+
+    def segment_in_workspace(self, a: tuple[float, float, float], b: tuple[float, float, float],
+                             spacing: float) -> bool:
+        """Is every point of the segment a→b in W? Exact closest approach to the axis, then samples ``spacing`` apart.
+
+        W's core (r < r_inner) is the one part a segment can cross between two
+        samples unseen, so the closest approach is found exactly; the sector
+        and bands are convex enough for samples (``virtual_goal.segment_in_workspace``).
+        """
+        dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+        length_sq = dx * dx + dy * dy
+        t_star = 0.0 if length_sq == 0.0 else min(max(-(a[0] * dx + a[1] * dy) / length_sq, 0.0), 1.0)
+        cx, cy = a[0] + t_star * dx, a[1] + t_star * dy
+        if math.sqrt(cx * cx + cy * cy) < self.r_inner - 1e-6:
+            return False
+        n = max(2, int(math.ceil(math.sqrt(dx * dx + dy * dy + dz * dz) / spacing)) + 1)
+        for j in range(n):
+            t = j / (n - 1)
+            if not self.in_workspace_one(a[0] + t * dx, a[1] + t * dy, a[2] + t * dz):
+                return False
+        return True
 
 
 @mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
@@ -124,6 +158,11 @@ class Arm:
         object.__setattr__(self, "geometry", ArmGeometry(float(self.d1), float(self.a2), float(self.a3),
                                                          float(self.d4), self.q1_limits, self.q2_limits,
                                                          self.q3_limits))
+
+    def __reduce__(self):
+        # Rebuilt from its fields (and checked again) when unpickled or deep-copied; the geometry follows.
+        return (Arm, (self.d1, self.a2, self.a3, self.d4, self.q1_limits, self.q2_limits, self.q3_limits,
+                      self.q4_limits))
 
     # ------------------------------------------------------------------ limits
     @property

@@ -249,8 +249,8 @@ def first_motion_hit(arm: Arm, joints, obstacle_array: np.ndarray, margin: float
         return None
     if len(joints) == 1:
         return 0 if body_hits(arm, joints, obstacle_array, margin, margin, margin).any() else None
-    rows = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in obstacle_array]
-    poses = [(float(q[0]), float(q[1]), float(q[2])) for q in joints.tolist()]
+    rows = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in obstacle_array.tolist()]
+    poses: list[Joints] = [(q[0], q[1], q[2]) for q in joints.tolist()]
     for k in suspect_motions(arm.geometry, poses, rows, hit_reach(margin, margin, margin)):
         if motion_meets(arm.geometry, poses[k], poses[k + 1], rows, margin, spacing):
             return k
@@ -320,6 +320,12 @@ Body = tuple[float, float, float, float, float, float]  # body_one: carriage x, 
 def hypot2(x: float, y: float) -> float:
     # math.hypot is not among mypyc's native primitives; this is, and millimetres never overflow
     return math.sqrt(x * x + y * y)
+
+
+def distance3(a: Vec3, b: Vec3) -> float:
+    """|a − b| for two points, mm."""
+    dx, dy, dz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 def entry_one(a: Vec3, d: Vec3, row: Row, margin: float, margin_z: float) -> tuple[float, Vec3] | None:
@@ -440,6 +446,9 @@ def q2_escape_one(g: ArmGeometry, q_now: Joints, q_next: Joints, rows: list[Row]
                   gaps_next: list[float] | None = None) -> tuple[float, int] | None:
     """Scalar ``q2_escape`` over obstacle ``rows``: the same answer for the same ``rng`` state.
 
+    (It draws the signs one at a time, as far as it gets, where ``q2_escape``
+    draws them all; the generator is left further on there.)
+
     ``gaps_now`` and ``gaps_next``, if given, are lower bounds on the body's
     distance to each obstacle at q_now and q_next. A lift of |Δq2| moves every
     body point by |Δq2|, so an obstacle whose bound exceeds ``hit_reach`` + |Δq2|
@@ -447,7 +456,6 @@ def q2_escape_one(g: ArmGeometry, q_now: Joints, q_next: Joints, rows: list[Row]
     """
     low, high = g.q2_low, g.q2_high
     count = int(math.ceil((high - low) / u))
-    signs: list[float] = np.where(rng.random(count) < 0.5, 1.0, -1.0).tolist()
     reach = hit_reach(margins[0], margins[1], margins[2])
     n = len(rows)
     gaps_now = gaps_now if gaps_now is not None else [-math.inf] * n
@@ -455,7 +463,8 @@ def q2_escape_one(g: ArmGeometry, q_now: Joints, q_next: Joints, rows: list[Row]
     q1_now, q2_now, q3_now = q_now
     q1_next, q2_next, q3_next = q_next
     for i in range(1, count + 1):
-        for delta in (signs[i - 1] * i * u, -signs[i - 1] * i * u):
+        sign = 1.0 if rng.random() < 0.5 else -1.0  # q2_escape's i-th draw: the same stream, drawn as needed
+        for delta in (sign * i * u, -sign * i * u):
             if not (low <= q2_now + delta <= high and low <= q2_next + delta <= high):
                 continue
             within = reach + abs(delta)

@@ -37,14 +37,14 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from enum import Enum
-from typing import SupportsIndex
+from typing import Final, SupportsIndex
 
 import numpy as np
 from mypy_extensions import mypyc_attr
 
 from . import collision, vectors, virtual_goal
 from .arm import Arm, ArmGeometry
-from .collision import Body, Joints, Row, Vec3, hypot2
+from .collision import Body, Joints, Row, Vec3, distance3, hypot2
 from .errors import FieldError, ParameterError
 from .joints import exact_joint_solve
 from .obstacles import contains
@@ -168,6 +168,9 @@ class Trace:
 
     def __repr__(self) -> str:
         return f"Trace({len(self.rows)} steps)"
+
+    def __reduce__(self):
+        return (Trace, (self.rows,))
 
 
 Sequence.register(Trace)
@@ -298,7 +301,7 @@ def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None
     p_h = np.asarray(p_h, dtype=float)
     target = scene.goal if target is None else np.asarray(target, dtype=float)
     run = _Run(scene, scene.arm, params, operator.index(seed))
-    run._append(p_h, scene.arm.ik(p_h))
+    run._append(_floats(p_h), _floats(scene.arm.ik(p_h)))
     run.steps = 1
     if params.mode == "paper":
         run._paper_step(_floats(target))
@@ -387,7 +390,7 @@ class _Run:
     def execute(self) -> tuple[Status, str]:
         """The off-line path mode's loop (§6, Fig. 8): step, detect, escape, until a status."""
         start = self.scene.start
-        self._append(start, self.arm.ik(start))
+        self._append(_floats(start), _floats(self.arm.ik(start)))
         self.targets = [(_floats(self.scene.goal), "goal")]
         if not self._ensure_line_in_workspace():
             return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
@@ -598,7 +601,7 @@ class _Run:
         reach = math.sqrt(2.0) * margin + 1e-6  # inside the grown cylinder means within this of the solid one
         a = self.points[-1]
         for attempt in range(4):
-            moved = math.sqrt((point[0] - a[0]) ** 2 + (point[1] - a[1]) ** 2 + (point[2] - a[2]) ** 2)
+            moved = distance3(point, a)
             inside = -1
             for i in self.ee_bounds.suspects(self.ee_odometer + moved, reach):
                 if _inside(point, self.rows[i], margin):
@@ -655,7 +658,7 @@ class _Run:
             q_c = self._paper_q2_step(q_c)
             self._event(f"arm collision with obstacle {colliding[0]} (as printed)")
             candidate = arm.fk(q_c)
-        self._append(candidate, q_c)
+        self._append(_floats(candidate), _floats(q_c))
         return "arrived" if np.array_equal(candidate, target) else "moved"
 
     def _paper_q2_step(self, q_c):
@@ -746,7 +749,7 @@ class _Run:
         grown obstacles, then the arm body every sweep_spacing mm along the
         line (stopping at the first hit), then W.
         """
-        p, arm = self.params, self.arm
+        p, g = self.params, self.geometry
         a3, b3 = _floats(a), _floats(b)
         d = (b3[0] - a3[0], b3[1] - a3[1], b3[2] - a3[2])
         for row in self.rows:
@@ -757,12 +760,12 @@ class _Run:
         f, f_z, f_ee = self.margins
         for j in range(n):
             t = j / (n - 1)
-            q = self.geometry.ik_one(a3[0] + t * d[0], a3[1] + t * d[1], a3[2] + t * d[2])
-            body = collision.body_one(self.geometry, q[0], q[1], q[2])
+            q = g.ik_one(a3[0] + t * d[0], a3[1] + t * d[1], a3[2] + t * d[2])
+            body = collision.body_one(g, q[0], q[1], q[2])
             for row in self.rows:
                 if collision.body_hits_one(body, row, f, f_z, f_ee):
                     return False
-        return virtual_goal.segment_in_workspace(arm, np.array(a3), np.array(b3))
+        return g.segment_in_workspace(a3, b3, 2.0)
 
     # ------------------------------------------------------------ helpers
     def _joints(self, point) -> np.ndarray:
@@ -770,25 +773,23 @@ class _Run:
         q[:3] = self.arm.clip(self.arm.ik(point, check=False))
         return q
 
-    def _append(self, point, q, body_odometer: float = -1.0) -> None:
+    def _append(self, point: Vec3, q: Joints, body_odometer: float = -1.0) -> None:
         """Add a pose: P_h and (q1, q2, q3) as float tuples, and advance the odometers to it.
 
         ``body_odometer`` is the body odometer at the new pose when the caller
         has counted it; by default (-1) the motion from the last pose is added.
         """
-        p_new, q_new = _floats(point), _floats(q)
         if self.points:
-            h = self.points[-1]
-            self.ee_odometer += math.sqrt((p_new[0] - h[0]) ** 2 + (p_new[1] - h[1]) ** 2 + (p_new[2] - h[2]) ** 2)
+            self.ee_odometer += distance3(point, self.points[-1])
             if body_odometer < 0.0:
-                body_odometer = self.body_odometer + collision.max_body_motion_one(self.geometry, self.q[-1], q_new)
+                body_odometer = self.body_odometer + collision.max_body_motion_one(self.geometry, self.q[-1], q)
             self.body_odometer = body_odometer
-        self.points.append(p_new)
-        self.q.append(q_new)
+        self.points.append(point)
+        self.q.append(q)
 
     def _distance_to_target(self) -> float:
         t, h = self.targets[-1][0], self.points[-1]
-        return math.sqrt((t[0] - h[0]) ** 2 + (t[1] - h[1]) ** 2 + (t[2] - h[2]) ** 2)
+        return distance3(t, h)
 
     def _record(self, p_h, target, attract, repels, resultant, alpha: float, selected) -> None:
         # Tuples only: the garbage collector stops tracking tuples of plain values, lists it scans forever.
@@ -802,7 +803,7 @@ class _Run:
         self.trace.rows[-1] = row[:8] + (row[8] + (event,),)
 
 
-_PARK_SLACK = 60.0  # mm: how far beyond a query's reach an obstacle must be to be parked
+_PARK_SLACK: Final = 60.0  # mm: how far beyond a query's reach an obstacle must be to be parked
 
 
 class _Bounds:

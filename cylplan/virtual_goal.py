@@ -62,15 +62,8 @@ def leaves_workspace_paper(arm: Arm, p_h, p_g) -> bool:
 
 def segment_in_workspace(arm: Arm, p_a, p_b, spacing: float = 2.0) -> bool:
     """Is every point of the segment a→b inside W? Exact closest approach to the axis, then dense samples."""
-    p_a, p_b = np.asarray(p_a, dtype=float), np.asarray(p_b, dtype=float)
-    b = arm.workspace_bounds()
-    d = p_b[:2] - p_a[:2]
-    length_sq = float(d @ d)
-    t_star = 0.0 if length_sq == 0.0 else float(np.clip(-(p_a[:2] @ d) / length_sq, 0.0, 1.0))
-    if math.hypot(*(p_a[:2] + t_star * d)) < b.r_inner - 1e-6:
-        return False
-    n = max(2, int(math.ceil(float(np.linalg.norm(p_b - p_a)) / spacing)) + 1)
-    return bool(arm.in_workspace(line_points(p_a, p_b, np.linspace(0.0, 1.0, n))).all())
+    return arm.geometry.segment_in_workspace((float(p_a[0]), float(p_a[1]), float(p_a[2])),
+                                             (float(p_b[0]), float(p_b[1]), float(p_b[2])), spacing)
 
 
 def clears_core(arm: Arm, p_a, p_b) -> np.ndarray:

@@ -168,3 +168,12 @@ def test_scalar_twins_match_the_array_functions(q):
     np.testing.assert_allclose(ARM.ik_one(*p), ARM.ik(p, check=False), atol=1e-9)
     wild = np.array(q[:3]) * 3 - 100
     np.testing.assert_allclose(ARM.clip_one(*wild), ARM.clip(wild), atol=0)
+
+
+def test_scalar_workspace_test_agrees_with_the_array_one(rng):
+    b = ARM.workspace_bounds()
+    p = rng.uniform([-b.r_outer - 20, -b.r_outer - 20, b.z_min - 20], [b.r_outer + 20, b.r_outer + 20, b.z_max + 20],
+                    size=(20000, 3))
+    expected = ARM.in_workspace(p)
+    assert 0.2 < expected.mean() < 0.8
+    assert [ARM.geometry.in_workspace_one(*map(float, x)) for x in p] == expected.tolist()

@@ -199,3 +199,16 @@ def test_distance_bounds_rule_out_only_what_the_exact_tests_would_pass():
         assert fast.events == full.events
         lifts += sum("arm collision" in e for _, e in fast.events)
     assert lifts > 10  # the q2 lifts, where bounds are carried through a lift, were exercised
+
+
+def test_scenes_and_plans_survive_pickle_and_deepcopy(plans):
+    import copy
+    import pickle
+
+    scene, result = plans["paper-virtual-goal"]
+    for clone in (pickle.loads(pickle.dumps((scene, result))), copy.deepcopy((scene, result))):
+        scene2, result2 = clone
+        assert scene2.arm == scene.arm and scene2.arm.geometry.a2 == scene.arm.a2
+        np.testing.assert_array_equal(result2.points, result.points)
+        assert len(result2.trace) == len(result.trace) and result2.trace[5].alpha == result.trace[5].alpha
+        np.testing.assert_array_equal(cylplan.plan(scene2).points, result.points)
