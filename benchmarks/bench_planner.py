@@ -106,8 +106,9 @@ def main() -> dict:
     plain = plain_python_passes()
     assert plain["steps"] == steps, "the plain-Python planner took other steps"
     print(f"{HARD_SCENES} hard random scenes, one core, {REPEATS} passes, {steps} steps a pass:")
-    print(row("  a pass, best", hard["best_s"], unit="s", scale=1))
-    print(row("  a pass, median", hard["median_s"], unit="s", scale=1))
+    print(row("  a pass, best", hard["best_s"], unit="ms", scale=1e3))
+    print(row("  a pass, median", hard["median_s"], unit="ms", scale=1e3))
+    print(row("  the numpy step, first 30 scenes [baseline]", baseline, unit="us", scale=1e6))
     print(row("  per step, best [numpy step = baseline]", hard["best_s"] / steps, baseline, unit="us", scale=1e6))
     print(row("  per step, median [numpy step = baseline]", hard["median_s"] / steps, baseline, unit="us", scale=1e6))
     print(row("  per step, best [plain Python = baseline]", hard["best_s"] / steps, plain["best_s"] / steps,

@@ -20,6 +20,10 @@ over its top, or random nearby points, as in Barraquand and Latombe's
 randomized path planner), reachable from the stall point in a straight,
 proven-clear line.
 
+Speed, without changing a decision: per obstacle, lower bounds on its distance
+from P_h and from the arm body rule most obstacles out of each step's tests
+(``_Bounds``, a Verlet list), and the trace keeps tuples until it is read.
+
 Step-size unit (eq. 12): the paper's 0.2 and 1.2 have no unit. Read as
 centimetres (2 mm near obstacles, 12 mm elsewhere) planning is 6–10× cheaper
 than in millimetres and every motion is still proven clear, because the
@@ -427,8 +431,9 @@ class _Run:
         return Status.STEP_LIMIT, f"{self.max_steps} steps taken without reaching the goal"
 
     # ------------------------------------------------------ corrected step
-    # The inner loop runs on plain floats (collision.*_one, Arm.*_one): among a
+    # The inner loop runs on plain floats (collision.*_one, Arm.geometry): among a
     # handful of obstacles numpy's per-call overhead would cost ten times the maths.
+    # Its types are exact so that mypyc can compile it (setup.py); it also runs as is.
     def _corrected_step(self, target: Vec3) -> str:
         a, q_h = self.points[-1], self.q[-1]
         d = (target[0] - a[0], target[1] - a[1], target[2] - a[2])  # attract vector P_h→P_g (eq. 6)

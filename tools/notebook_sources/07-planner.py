@@ -8,6 +8,8 @@
 # 4. Meet a local minimum (which the paper says cannot happen) and its escape.
 
 # %%
+import time
+
 import numpy as np
 import matplotlib.pyplot as plt
 
@@ -98,3 +100,19 @@ paper = cylplan.plan(scene, params=params.replace(mode="paper"))
 report = cylplan.verify(paper, scene)
 print("paper mode:", paper.status.value, "| first colliding joint set:", report.first_collision,
       f"| deepest overlap {-report.min_clearance:.1f} mm")
+
+# %% [markdown]
+# ## How is it this fast, and can I change it?
+# A plan takes a few milliseconds, so `SceneEditor` replans while you drag. Two reasons, neither
+# of which changes a single decision: the planner keeps, for each obstacle, a lower bound on its
+# distance and skips the obstacles that are clearly far away (a *Verlet list*); and `planner.py`,
+# `collision.py`, `arm.py` are typed Python that the install also compiles with mypyc, when a C
+# compiler is there. `cylplan.KERNEL` says which is running. **Edit `cylplan/planner.py` and
+# restart the kernel: your edit runs** (as plain Python, until the next install compiles it).
+
+# %%
+print(cylplan.KERNEL)
+start = time.perf_counter()
+for _ in range(10):
+    cylplan.plan(scene, params=params)
+print(f"one plan of {scene.name}: {(time.perf_counter() - start) / 10 * 1000:.1f} ms")
