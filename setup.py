@@ -8,19 +8,31 @@ compiles those three modules into C extensions, which plan several times
 faster; ``cylplan.COMPILED`` tells which is running. Without a compiler, or
 with CYLPLAN_PURE_PYTHON=1 at install time, the package installs as plain
 Python and behaves the same (tests/test_compiled.py checks both give the same
-plans). An edited source file is run as source until the next install, so an
-edit always takes effect (cylplan/__init__.py).
+plans). The SHA-256 of each compiled source is recorded beside it: a source
+that no longer matches is run as source until the next install, so an edit
+always takes effect (cylplan/__init__.py).
 """
 
+import hashlib
+import json
 import os
+import pathlib
 import sys
 
 from setuptools import setup
 
 COMPILED_MODULES = ["cylplan/_kinematics.py", "cylplan/arm.py", "cylplan/collision.py", "cylplan/planner.py"]
+SOURCE_RECORD = "cylplan/_compiled_sources.json"  # read by cylplan/__init__.py
 
 # Hooks that only read metadata need no compiling (mypyc type-checks first, which takes a while).
 METADATA_ONLY = {"egg_info", "dist_info", "--version", "--name", "sdist"}
+
+
+def record_sources():
+    """Write the SHA-256 of each source compiled, so that cylplan can tell when one was edited since."""
+    digests = {pathlib.Path(path).stem: hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+               for path in COMPILED_MODULES}
+    pathlib.Path(SOURCE_RECORD).write_text(json.dumps(digests, indent=1) + "\n")
 
 
 def compiled_extensions():
@@ -31,6 +43,7 @@ def compiled_extensions():
     except ImportError:
         print("cylplan: mypyc not installed, installing plain Python", file=sys.stderr)
         return []
+    record_sources()
     try:
         extensions = mypycify(COMPILED_MODULES, opt_level="3", group_name="cylplan_compiled")
     except (Exception, SystemExit) as error:  # mypyc refuses code that does not type-check

@@ -8,23 +8,28 @@ import os
 
 
 def _load_source_if_asked_or_stale() -> str:
-    """Run the .py source instead of the mypyc-compiled modules when asked to, or when a source is newer.
+    """Run the .py sources instead of the mypyc-compiled modules when asked to, or when a source was edited.
 
-    setup.py may compile the planner's modules; Python would then import the
-    compiled file even after the source is edited. Here an edit (a source newer
-    than its compiled file) or CYLPLAN_PURE_PYTHON=1 makes the whole package
-    load from source, so what runs is always what the .py files say.
+    setup.py may compile the planner's modules, recording each source's
+    SHA-256; Python would import a compiled file even after its source was
+    edited. Here an edit (a source that no longer matches its record) or
+    CYLPLAN_PURE_PYTHON=1 makes the whole package load from source, so what
+    runs is always what the .py files say.
     """
+    import hashlib
     import importlib.machinery as machinery
+    import json
     import pathlib
     import sys
 
     here = pathlib.Path(__path__[0])
-    compiled = {so for suffix in machinery.EXTENSION_SUFFIXES for so in here.glob(f"*{suffix}")}
-    if not compiled:
+    compiled = {so.name.split(".")[0] for suffix in machinery.EXTENSION_SUFFIXES for so in here.glob(f"*{suffix}")}
+    record = here / "_compiled_sources.json"
+    if not compiled or not record.exists():
         return "plain Python: not compiled at install (no mypyc or no C compiler)"
-    stale = sorted({so.name.split(".")[0] for so in compiled
-                    if (here / f"{so.name.split('.')[0]}.py").stat().st_mtime > so.stat().st_mtime})
+    digests = json.loads(record.read_text())
+    stale = sorted(name for name, digest in digests.items()
+                   if name not in compiled or hashlib.sha256((here / f"{name}.py").read_bytes()).hexdigest() != digest)
     if os.environ.get("CYLPLAN_PURE_PYTHON", "") in ("", "0") and not stale:
         return "compiled with mypyc"
     sys.path_importer_cache[str(here)] = machinery.FileFinder(

@@ -68,9 +68,16 @@ def test_an_edited_source_runs_as_source_until_the_next_install(tmp_path):
     planner = copy / "planner.py"
     planner.write_text(planner.read_text().replace('return Status.REACHED, "goal reached"',
                                                    'return Status.REACHED, "goal reached (edited)"'))
-    os.utime(planner, (planner.stat().st_atime, max(so.stat().st_mtime for so in copy.glob("*.so")) + 10))
     edited = run_report(1, {}, cwd=tmp_path, pythonpath=tmp_path)
     assert not edited["compiled"] and edited["planner"] == str(planner)
     assert edited["kernel"].startswith("plain Python: planner edited since the install")
     assert as_installed["plans"][0]["message"] == "goal reached"
     assert edited["plans"][0]["message"] == "goal reached (edited)"
+
+
+def test_without_compiled_files_the_package_runs_as_plain_python(tmp_path):
+    shutil.copytree(PACKAGE, tmp_path / "cylplan", ignore=shutil.ignore_patterns("__pycache__", "*.so"))
+    report = run_report(1, {}, cwd=tmp_path, pythonpath=tmp_path)
+    assert not report["compiled"] and report["planner"] == str(tmp_path / "cylplan" / "planner.py")
+    assert report["kernel"].startswith("plain Python: not compiled")
+    assert report["plans"][0]["message"] == "goal reached"
