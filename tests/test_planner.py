@@ -58,6 +58,10 @@ def test_paper_mode_collides_where_the_corrected_mode_is_clean(plans):
 
 
 def test_joints_are_the_exact_solve(plans):
+    from cylplan.joints import exact_joint_solve
+
+    for scene, result in plans.values():
+        np.testing.assert_allclose(result.joints, exact_joint_solve(scene.arm, result.points), rtol=0, atol=1e-12)
     scene, result = plans["paper-six-obstacles"]
     np.testing.assert_allclose(scene.arm.fk(result.joints), result.points, atol=1e-9)
     assert scene.arm.within_limits(result.joints).all()
