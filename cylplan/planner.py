@@ -336,12 +336,12 @@ class _Run:
     """The state of one planning run.
 
     Poses are kept as plain tuples (the inner loop's currency) and become
-    arrays in ``plan``. For each pose the run also keeps, per obstacle, a lower
-    bound on the arm body's distance to it, and for the end effector another:
-    a bound that is far from the margins rules the obstacle out of a step's
-    tests, and an exact distance is computed only where a bound comes close.
-    Every pose and every step taken is the one the exact tests would take
-    (``cull=False`` computes everything, and a test compares the two).
+    arrays in ``plan``. Per obstacle the run also keeps lower bounds on its
+    distance from P_h and from the arm body (``_Bounds``), carried along by two
+    odometers: a bound far beyond the margins rules the obstacle out of a
+    step's tests, and an exact distance is computed only where a bound comes
+    close. Every pose and every step taken is the one the exact tests would
+    take (``cull=False`` computes everything, and a test compares the two).
     """
 
     def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool = True):
