@@ -93,7 +93,7 @@ print("collides:", paper_report.collision, "| first colliding set:", paper_repor
 # | 07-planner | §6 | the off-line path mode, step by step |
 # | 08-real-mode | §6 | stream the joint sets to a controller |
 # | 09-errata | all | every correction, printed beside the fix |
-# | 10-benchmarks | | how fast, measured |
 #
-# 10-benchmarks arrives with its own work; every library function the notebooks use
-# names, in its docstring, the equation it implements.
+# How fast it all is, measured against baselines: the README's "Performance" section and
+# `make bench`. Every library function the notebooks use names, in its docstring, the
+# equation it implements.
