@@ -5,6 +5,8 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.cylplan-installed
 ROOT_FLAG := $(shell [ "$$(id -u)" = "0" ] && echo --allow-root)
 PORT ?= 8888
+# With a C compiler the install compiles the planner (setup.py), and `make test` checks that it did.
+HAVE_CC := $(shell command -v cc >/dev/null 2>&1 && echo 1 || echo 0)
 
 .PHONY: lab test test-fast bench demo generate clean
 
@@ -24,7 +26,7 @@ lab: $(STAMP)
 
 ## Run the whole suite: library, notebooks (nbval), lessons, browser and hardware tests.
 test: $(STAMP)
-	CYLPLAN_RUNNING_AS_TEST=1 CYLPLAN_EXPECT_COMPILED=1 $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider tests notebooks lessons
+	CYLPLAN_RUNNING_AS_TEST=1 CYLPLAN_EXPECT_COMPILED=$(HAVE_CC) $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider tests notebooks lessons
 
 ## The library tests alone, without the slow statistical ones.
 test-fast: $(STAMP)
