@@ -489,6 +489,9 @@ def q2_escape_one(g: ArmGeometry, q_now: Joints, q_next: Joints, rows: list[Row]
 def suspect_motions(g: ArmGeometry, poses: list[Joints], rows: list[Row], reach: float) -> list[int]:
     """Indices k of the motions poses[k]→poses[k+1] that could bring the body within ``reach`` of an obstacle.
 
+    Part of the motion proof, which the paper lacks: eq. (18)–(20) test only the
+    poses, not the motions between them.
+
     No body point moves more than ``max_body_motion`` along a motion, so every
     pose on it is within half of that of one end: a motion whose two ends both
     keep more than that plus ``reach`` from every obstacle cannot come within
@@ -509,7 +512,10 @@ def suspect_motions(g: ArmGeometry, poses: list[Joints], rows: list[Row], reach:
 
 
 def motion_meets(g: ArmGeometry, q0: Joints, q1: Joints, rows: list[Row], margin: float, spacing: float) -> bool:
-    """Does the body meet an obstacle grown by ``margin`` at samples of q0→q1 where no point moves more than ``spacing``?"""
+    """Does the body meet an obstacle grown by ``margin`` at samples of q0→q1 where no point moves more than ``spacing``?
+
+    The body test at each sample is corrected eq. (18)–(20) (``body_hits_one``).
+    """
     count = max(1, int(math.ceil(max_body_motion_one(g, q0, q1) / spacing)))
     for j in range(count + 1):
         t = j / count
