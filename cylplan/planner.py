@@ -189,7 +189,7 @@ class Plan:
     points: np.ndarray
     joints: np.ndarray
     virtual_goals: list = field(default_factory=list)
-    trace: Trace = field(default_factory=lambda: Trace())
+    trace: Trace = field(default_factory=Trace)
     steps: int = 0
     seconds: float = 0.0
     mode: str = "corrected"
