@@ -2,39 +2,88 @@
 
 Usage: python tools/build_notebooks.py [NAME ...]
 
-Each notebook is written from ``tools/notebook_sources/NAME.py`` (cells
-separated by ``# %%`` for code and ``# %% [markdown]`` for prose), executed
-top to bottom in a fresh kernel, and saved with the outputs of the cells that
-start with ``# NBVAL_CHECK_OUTPUT`` only; every other output is stripped.
+Each notebook is written from ``tools/notebook_sources/NAME.py``, in jupytext's
+"percent" style: ``# %%`` starts a code cell and ``# %% [markdown]`` a prose
+cell; cell metadata follows on the same line as ``key=JSON`` pairs, e.g.
+
+    # %% tags=["nbval-check-output"]
+    # %% [markdown] tags=["intro"]
+
+The notebook is executed top to bottom in a fresh kernel and saved with the
+outputs of the code cells tagged ``nbval-check-output`` only (nbval
+``--nbval-lax`` compares exactly those); every other output is stripped. Tags
+live in ``cell.metadata.tags``, where nbval (``nbval-check-output``,
+``nbval-ignore-output``, ``nbval-skip``, ``raises-exception``) and nbgrader
+read them, so students see no test plumbing in the code. Each cell's metadata
+is kept as written; only what execution adds afresh on every run (timings) is
+dropped, so rebuilding an unchanged source changes nothing.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
+import re
 import sys
+from typing import NamedTuple
 
 import nbformat
 from nbclient import NotebookClient
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SOURCES = ROOT / "tools" / "notebook_sources"
-CHECK = "# NBVAL_CHECK_OUTPUT"
+CHECK_TAG = "nbval-check-output"
+RUN_NOISE = ("execution", "ExecuteTime")  # cell metadata that changes on every run
+_KEY = re.compile(r"\s*([A-Za-z_][\w.-]*)=")
 
 
-def cells_from(source: str):
-    cells, kind, lines = [], None, []
+class Cell(NamedTuple):
+    kind: str  # "code" or "markdown"
+    source: str
+    metadata: dict
+
+    @property
+    def tags(self) -> list:
+        return self.metadata.get("tags", [])
+
+
+def header_metadata(header: str) -> tuple[str, dict]:
+    """The kind and metadata of a ``# %% [markdown] key=JSON ...`` line."""
+    rest = header[len("# %%"):].strip()
+    kind = "code"
+    if rest.startswith("[markdown]"):
+        kind, rest = "markdown", rest[len("[markdown]"):]
+    metadata, decoder = {}, json.JSONDecoder()
+    while rest.strip():
+        key = _KEY.match(rest)
+        if not key:
+            raise ValueError(f"cannot read cell header {header!r}: expected key=JSON")
+        try:
+            value, end = decoder.raw_decode(rest, key.end())
+        except json.JSONDecodeError as error:
+            raise ValueError(f"cannot read cell header {header!r}: {error}") from None
+        metadata[key.group(1)] = value
+        rest = rest[end:]
+    tags = metadata.get("tags")
+    if tags is not None and not (isinstance(tags, list) and all(isinstance(t, str) for t in tags)):
+        raise ValueError(f"tags must be a JSON list of strings in {header!r}")
+    return kind, metadata
+
+
+def cells_from(source: str) -> list[Cell]:
+    cells, kind, metadata, lines = [], None, {}, []
     for line in source.splitlines():
         if line.startswith("# %%"):
             if kind is not None:
-                cells.append((kind, "\n".join(lines).strip("\n")))
-            kind = "markdown" if "[markdown]" in line else "code"
+                cells.append(Cell(kind, "\n".join(lines).strip("\n"), metadata))
+            kind, metadata = header_metadata(line)
             lines = []
         else:
             lines.append(line[2:] if kind == "markdown" and line.startswith("# ") else
                          ("" if kind == "markdown" and line == "#" else line))
     if kind is not None:
-        cells.append((kind, "\n".join(lines).strip("\n")))
+        cells.append(Cell(kind, "\n".join(lines).strip("\n"), metadata))
     return cells
 
 
@@ -43,18 +92,21 @@ def build(name: str, out_dir: pathlib.Path) -> pathlib.Path:
     nb = nbformat.v4.new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.metadata["language_info"] = {"name": "python"}
-    for kind, text in cells_from(source):
-        nb.cells.append(nbformat.v4.new_markdown_cell(text) if kind == "markdown" else nbformat.v4.new_code_cell(text))
+    for cell in cells_from(source):
+        new = nbformat.v4.new_markdown_cell if cell.kind == "markdown" else nbformat.v4.new_code_cell
+        nb.cells.append(new(cell.source, metadata=json.loads(json.dumps(cell.metadata))))
     os.environ["CYLPLAN_RUNNING_AS_TEST"] = "1"
-    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(out_dir)}}).execute()
+    NotebookClient(nb, timeout=300, kernel_name="python3", record_timing=False,
+                   resources={"metadata": {"path": str(out_dir)}}).execute()
     for index, cell in enumerate(nb.cells):
         cell["id"] = f"{name}-{index:02d}"  # stable ids: rebuilding changes nothing that did not change
+        for key in RUN_NOISE:
+            cell.metadata.pop(key, None)
         if cell.cell_type != "code":
             continue
-        if not cell.source.startswith(CHECK):
+        if CHECK_TAG not in cell.metadata.get("tags", []):
             cell.outputs = []
             cell.execution_count = None  # nbval treats a cell with outputs and no count as unrun
-        cell.metadata = {}
     nb.metadata.pop("widgets", None)
     path = out_dir / f"{name}.ipynb"
     nbformat.write(nb, path)

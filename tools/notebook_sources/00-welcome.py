@@ -28,8 +28,7 @@ from cylplan.viz.figures import top_view
 # Six cylinders stand between the start and the goal of the end effector, like the
 # paper's first experiment (Fig. 9). The paper gives no coordinates; these are ours.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 scene = cylplan.Scene.example("paper-six-obstacles")
 print(scene.name, "-", len(scene.obstacles), "obstacles")
 print("start", scene.start, "goal", scene.goal)
@@ -42,8 +41,7 @@ print("start", scene.start, "goal", scene.goal)
 # It always ends with a **status**: it never loops forever and never returns a
 # path through an obstacle.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 result = cylplan.plan(scene, seed=0)
 print("status:", result.status.value)
 print("steps:", result.steps, "| path points:", len(result.points), "| virtual goals:", len(result.virtual_goals))
@@ -56,8 +54,7 @@ print(f"path length: {result.length:.1f} mm")
 # joint space, no arm point moving more than 0.5 mm between samples) and measures
 # the exact distance from the arm body to every cylinder.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 report = cylplan.verify(result, scene)
 print(report.summary())
 
@@ -72,8 +69,7 @@ plt.show()
 # straight back along the attract vector, so it cannot steer around anything
 # (errata item 7), and its arm test looks at the wrong height (item 19):
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 paper = cylplan.plan(scene, params=cylplan.PlannerParams(mode="paper"))
 paper_report = cylplan.verify(paper, scene)
 print("paper mode status:", paper.status.value)

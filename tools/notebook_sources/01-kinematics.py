@@ -24,16 +24,14 @@ from cylplan.widgets import TeachPendant
 # carriage (d = q2), joint 3 extends the arm (d = q3), joint 4 turns the gripper (θ = q4).
 # Note `sp.pi/2`: a float π/2 would leave cos(π/2) ≈ 6e-17 in the matrices.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 for i, (theta, d, a, alpha) in enumerate(symbolic.DH_TABLE, start=1):
     print(f"link {i}: theta = {theta}, d = {d}, a = {a}, alpha = {alpha}")
 
 # %% [markdown]
 # Each row becomes A_i = Rot_z(θ) · Trans_z(d) · Trans_x(a) · Rot_x(α):
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 A = symbolic.link_matrices()
 print(A[1])
 
@@ -42,8 +40,7 @@ print(A[1])
 # T_2^0 = A_1 A_2 and T_4^0 = A_1 A_2 A_3 A_4. sympy simplifies the product; the
 # difference from the matrix the paper prints must simplify to zero, entry by entry.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 T2, T4 = symbolic.t2_0(), symbolic.t4_0()
 print("T_2^0 =", T2)
 print("T_2^0 - eq. (2) =", sp.simplify(T2 - symbolic.paper_eq2()))
@@ -54,8 +51,7 @@ print("T_4^0 - eq. (1) =", sp.simplify(T4 - symbolic.paper_eq1()))
 # x = a2·C1 − L·S1, y = a2·S1 + L·C1, z = d1 + q2 − a3: the point P_o2 = (a2·C1, a2·S1, d1 + q2)
 # of frame 2, plus L along frame 2's z axis, minus a3 in z.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 print(symbolic.position().T)
 
 # %% [markdown]
@@ -64,14 +60,12 @@ print(symbolic.position().T)
 # subexpressions shared, into `cylplan/_kinematics.py`; a test fails if the
 # committed file ever differs from a fresh generation. Here is the generated eq. (5):
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 source = symbolic.generate_source()
 start = source.index("def phi(")
 print(source[start:source.index("return out", start) + len("return out")])
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 arm = cylplan.Arm()
 q = [1.0, 100.0, 200.0, 0.3]
 print("P_h =", arm.fk(q).round(3))

@@ -20,8 +20,7 @@ arm = cylplan.Arm()
 # From eq. (5): x² + y² = a2² + (d4 + q3)², so q3's limits give a radial band; z = d1 + q2 − a3,
 # so q2's give a height band; q1's limits cut a sector.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 b = arm.workspace_bounds()
 print(f"radius  {b.r_inner:.1f} .. {b.r_outer:.1f} mm")
 print(f"height  {b.z_min:.1f} .. {b.z_max:.1f} mm")
@@ -41,8 +40,7 @@ workspace_figure(arm)
 # with the reach L. The edges are half-lines tangent to the circle of radius a2 (errata item 3).
 # A 190° sector is not convex, which is why straight lines can leave W (notebook 05).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 for reach in (123.7, 400.0, 704.2):
     p = arm.fk([0.0, 100.0, reach - arm.d4])
     print(f"L = {reach:6.1f} mm: polar angle of the q1 = 0 edge = {np.degrees(np.arctan2(p[1], p[0])):.2f} deg")
@@ -52,8 +50,7 @@ for reach in (123.7, 400.0, 704.2):
 # `in_workspace` checks the bands and the sector; solving the IK and checking the limits is
 # the brute-force definition. They agree on every one of 100 000 random points:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 rng = np.random.default_rng(0)
 pts = np.column_stack([rng.uniform(-750, 750, 100_000), rng.uniform(-750, 750, 100_000), rng.uniform(150, 660, 100_000)])
 inside = arm.in_workspace(pts)
@@ -64,8 +61,7 @@ print("inside W:", int(inside.sum()), "| IK-feasible:", int(feasible.sum()), "| 
 # %% [markdown]
 # An unreachable point raises `cylplan.OutOfWorkspace`, naming the bound it breaks:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 try:
     arm.ik([10.0, 10.0, 300.0])
 except cylplan.OutOfWorkspace as error:

@@ -22,8 +22,7 @@ from cylplan.widgets import VectorExplorer
 # Then X_h − X_o = −D_a·û, exactly antiparallel to the attract vector, and the resultant
 # R = (D_hg − D_a)·û has the attract vector's direction (errata item 7).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 p_h, p_g = np.array([-300.0, 300.0, 380.0]), np.array([-380.0, -330.0, 420.0])
 p_o = p_h + 0.3 * (p_g - p_h)                       # a contact on the way
 attract = vectors.attract(p_h, p_g)                  # eq. (6)
@@ -38,8 +37,7 @@ print("angle between the resultant and the attract vector:", round(float(np.degr
 # (errata item 10). Eq. (12) picks the step: α_near within ρ of an obstacle, α_far elsewhere.
 # The paper gives 0.2 and 1.2 with no unit; cylplan reads them as centimetres (2 and 12 mm).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 print("printed eq. (11):", vectors.step_paper(r, 12.0).round(3))
 print("corrected:       ", vectors.step(p_h, r, 12.0).round(3))
 print("eq. (12):", vectors.step_size(np.array([40.0]), 60.0, 2.0, 12.0), "mm near,",
@@ -51,16 +49,14 @@ print("eq. (12):", vectors.step_size(np.array([40.0]), 60.0, 2.0, 12.0), "mm nea
 # zero at ρ, unbounded at contact. Unless the motion hits the cylinder dead centre, n has a
 # component across the line of motion, and the step slides around the obstacle.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 print("weights at D_a = 60, 30, 10, 2 mm:", vectors.repel_weight(np.array([60.0, 30, 10, 2]), rho=60.0, k_rep=1.0))
 
 # %% [markdown]
 # ## Both fields at one point of a real scene
 # `cylplan.field_at` runs exactly one planner step and returns its record.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)], start=p_h, goal=p_g)
 for mode in ("paper", "corrected"):
     rec = cylplan.field_at(scene, p_h, params=cylplan.PlannerParams(mode=mode, rho=300.0))

@@ -24,8 +24,7 @@ rng = np.random.default_rng(1)
 # P_g, so D_Cg comes out negative, and P_C = (X_g + X_h)·D_Cg/D_hg is not even on the line
 # (errata item 14):
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 p_h, p_g, p_ro = np.array([-350.0, 350, 380]), np.array([-380.0, -330, 420]), np.array([-360.0, 100, 0])
 printed = collision.foot_point_paper(p_h, p_g, p_ro)
 corrected = collision.foot_point(p_h, p_g, p_ro)
@@ -40,8 +39,7 @@ print(f"corrected: P_C = {corrected.round(1)}, {off_line(corrected):.1e} mm off 
 # cylplan intersects the segment with the cylinder exactly (`collision.segment_entry`) and
 # returns the entry point and the outward normal there (replacing the 0.01 walk of eq. 17).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 hits = foot_hits = 0
 while hits < 400:
     row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
@@ -60,8 +58,7 @@ print(f"segments that truly hit a cylinder: {hits}; the P_C test finds {foot_hit
 # and the test almost never fires (errata item 19). It also measures to the *infinite* arm
 # line (item 20). cylplan tests the finite segment P_o2→P_rh and the gripper drop.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 rows = cylplan.Scene.example("paper-six-obstacles").obstacle_array
 found = printed_found = 0
 for q in rng.uniform(arm.limits[:, 0], arm.limits[:, 1], size=(3000, 4)):
@@ -79,8 +76,7 @@ print(f"arm-obstacle contacts: {found}; the printed eq. (20) detects {printed_fo
 # clears the whole body at both the current and the next point. Floor-standing cylinders can
 # only be cleared by lifting:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 wall = np.array([[-300.0, 0.0, 40.0, 450.0]])
 q_now = np.append(arm.ik([-330, -150, 300]), 0.0)
 q_next = np.append(arm.ik([-420, 20, 300]), 0.0)
@@ -95,8 +91,7 @@ print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm); arm height then {arm.d1 
 # motion hits (errata item 17). cylplan measures the top-view angle to the axis minus the
 # obstacle's angular radius asin((R + F)/d), which can never drop one:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 segments = []
 while len(segments) < 1000:
     row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
@@ -114,6 +109,5 @@ for gamma in (90, 60, 30):
 # dimensionless parameter t of the projection, not its length as the text says (item 18),
 # which ranks them the same.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 print("t of the projection:", collision.projection_t(p_h, p_g, p_ro).round(4))

@@ -25,8 +25,7 @@ margins = cylplan.PlannerParams().margins
 # radius r_ib. cylplan computes the line's exact closest approach to the axis and tests dense
 # points for the sector and height band too (errata item 22).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 print("printed test says the line leaves W:", vg.leaves_workspace_paper(arm, scene.start, scene.goal))
 print("exact test says the line leaves W:  ", not vg.segment_in_workspace(arm, scene.start, scene.goal))
 r_in = arm.workspace_bounds().r_inner
@@ -40,8 +39,7 @@ print("a chord 1 mm inside r_ib: printed test says it leaves W:", vg.leaves_work
 # t_m (eq. 25), and stop at the first V_g that is *proper* (eq. 26): both lines in W, and (the
 # paper forgets these, item 24) V_g itself in W with the arm body clear of every obstacle.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 m = vg.midpoint(scene.start, scene.goal)
 v = vg.find_virtual_goal(arm, scene.obstacle_array, scene.start, scene.goal, np.random.default_rng(0), margins)
 print("m   =", m.round(1))
@@ -55,8 +53,7 @@ print("proper:", vg.is_proper(arm, scene.obstacle_array, scene.start, scene.goal
 # search line again (errata item 25). cylplan moves m along the segment instead:
 # m = X_h + n_d(X_g − X_h).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 for n_d in (0.25, 0.5, 0.75):
     p = vg.moved_midpoint_paper(scene.start, scene.goal, n_d)
     c = vg.moved_midpoint(scene.start, scene.goal, n_d)
@@ -67,8 +64,7 @@ for n_d in (0.25, 0.5, 0.75):
 # ## Planning through the virtual goal
 # The path is planned in two parts: P_h → V_g, then V_g → P_g.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 result = cylplan.plan(scene, seed=0)
 print("status:", result.status.value, "| virtual goals:", len(result.virtual_goals))
 print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
@@ -80,6 +76,5 @@ plt.show()
 
 # %%
 viewer = Viewer(scene, result)
-if not cylplan.RUNNING_AS_TEST:
-    viewer.play(result)
+viewer.play(result)
 viewer

@@ -21,8 +21,7 @@ arm = cylplan.Arm()
 # [x, y] = Rot(q1)·[a2, L] gives q1 = atan2(a2·y − L·x, a2·x + L·y); and q2 = z + a3 − d1, which
 # is eq. (29). Inside W the solution exists and is unique.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 p = np.array([-250.0, 200.0, 300.0])
 q = arm.ik(p)
 print("q =", q.round(6), "| fk(q) =", arm.fk(q).round(9))
@@ -33,8 +32,7 @@ print("q =", q.round(6), "| fk(q) =", arm.fk(q).round(9))
 # printed formula is unsigned. Even signed, the polar angle is q1 + atan2(L, a2), so the
 # increments follow q1 only when a2 = 0 or the reach stays constant (errata item 26).
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 def straight(a, b, spacing=1.2):
     n = int(np.ceil(np.linalg.norm(np.subtract(b, a)) / spacing)) + 1
     return np.asarray(a) + np.linspace(0, 1, n)[:, None] * np.subtract(b, a)
@@ -56,8 +54,7 @@ plt.show()
 # cylplan's plans carry the exact solve in `result.joints`; the paper's solve on the same
 # points drifts:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 for name in ("paper-six-obstacles", "paper-virtual-goal"):
     scene = cylplan.Scene.example(name)
     result = cylplan.plan(scene, seed=0)
@@ -70,8 +67,7 @@ for name in ("paper-six-obstacles", "paper-virtual-goal"):
 # means the other form of eq. (30) (errata item 27). `joints.q3_paper` switches where the
 # divisor is smaller, so it stays exact at 0°, 90° and 180°:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 for deg in (0, 90, 180):
     q1 = np.radians(deg)
     print(f"q1 = {deg:3d} deg: q3 from eq. (30) = {joints.q3_paper(arm, arm.fk([q1, 100, 250]), q1):.6f} mm (true 250)")

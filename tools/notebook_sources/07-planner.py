@@ -23,8 +23,7 @@ scene = cylplan.Scene.example("paper-six-obstacles")
 # ## One plan
 # Every parameter lives in `PlannerParams`, with its unit; the defaults:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 params = cylplan.PlannerParams()
 print(f"rho = {params.rho} mm, alpha = {params.alpha_near}/{params.alpha_far} mm, F = {params.arm_margin} mm, "
       f"F_ee = {params.ee_margin} mm, u = {params.q2_step} mm, gamma_h = {np.degrees(params.cone_half_angle):.0f} deg")
@@ -39,8 +38,7 @@ print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
 # proper V_g exists); **step_limit**; and **collided**, which only the paper's own pipeline can
 # return. The planner always ends with one of them.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 short = cylplan.plan(scene, params=params.replace(max_steps=20))
 print("with max_steps = 20:", short.status.value, "-", short.message)
 
@@ -74,8 +72,7 @@ SceneEditor(scene)
 # plain field stalls; cylplan's escape picks a waypoint around the blocking cylinder (or over it,
 # or at random nearby), reachable in a proven-clear straight line, and carries on.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 trap = cylplan.Scene.example("trap-near-core")
 plain = cylplan.plan(trap, params=params.replace(escape=False), seed=0)
 escaped = cylplan.plan(trap, params=params, seed=0)
@@ -94,8 +91,7 @@ plt.show()
 # `mode="paper"` runs the printed equations with only the unavoidable fixes. Its path runs
 # through obstacles; `verify` says where.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 paper = cylplan.plan(scene, params=params.replace(mode="paper"))
 report = cylplan.verify(paper, scene)
 print("paper mode:", paper.status.value, "| first colliding joint set:", report.first_collision,

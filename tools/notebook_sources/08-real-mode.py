@@ -47,8 +47,7 @@ cell
 # %% [markdown]
 # A dry run first:
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 cell.start()
 print("sent anything:", cell.run is not None)
 print("sets ready:", len(cell.sets), "(the plan resampled so no joint exceeds its speed limit at 100 Hz)")
@@ -56,8 +55,7 @@ print("sets ready:", len(cell.sets), "(the plan resampled so no joint exceeds it
 # %% [markdown]
 # With the emulator nothing real moves, so the box is ticked here; with a real arm, tick it yourself.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 if URL.startswith("cylplan://emulator"):
     cell.workspace_clear.value = True
 run = cell.start(wait=True)

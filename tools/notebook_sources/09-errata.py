@@ -20,8 +20,7 @@ rng = np.random.default_rng(9)
 # %% [markdown]
 # ## Item 4: "IK is not possible" — it is, in closed form
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 q = np.array([2.0, 150.0, 320.0])
 print("round trip ik(fk(q)) - q:", np.abs(arm.ik(arm.fk(q)) - q).max() < 1e-12)
 
@@ -29,8 +28,7 @@ print("round trip ik(fk(q)) - q:", np.abs(arm.ik(arm.fk(q)) - q).max() < 1e-12)
 # ## Item 7: the printed repel vector cannot steer
 # P_o lies on the line P_h→P_g, so X_h − X_o is antiparallel to the attract vector.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 p_h, p_g = np.array([-300.0, 300.0, 380.0]), np.array([-380.0, -330.0, 420.0])
 turns = []
 for t in rng.uniform(0.05, 0.95, 1000):
@@ -47,15 +45,13 @@ print(f"corrected (surface normal): the step turns {np.degrees(np.arccos(a @ res
 # %% [markdown]
 # ## Item 10: eq. (11) drops "+ P_h"
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 print("printed:", vectors.step_paper([0, 3, 4], 5.0), "| corrected:", vectors.step([100, 200, 300], [0, 3, 4], 5.0))
 
 # %% [markdown]
 # ## Items 14 and 15: eq. (16)'s foot point, and testing only P_C
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 p_ro = np.array([-360.0, 100.0, 0.0])
 printed = collision.foot_point_paper(p_h, p_g, p_ro)
 print(f"printed D_Cg = {printed['D_Cg']:.1f} mm (negative: theta is the supplement)")
@@ -72,8 +68,7 @@ print(f"P_C-in-obstacle test finds {found} of {hits} true hits; the exact entry 
 # %% [markdown]
 # ## Item 17: the cone of eq. (22) drops obstacles in the way
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 kept_printed = kept = total = 0
 while total < 500:
     row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
@@ -87,8 +82,7 @@ print(f"gamma_h = 60 deg: printed cone keeps {kept_printed}/{total} obstacles th
 # %% [markdown]
 # ## Items 19 and 20: the arm test looks at the wrong height
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 rows = six.obstacle_array
 contacts = printed_hits = fixed_z_hits = 0
 for q in rng.uniform(arm.limits[:, 0], arm.limits[:, 1], size=(3000, 4)):
@@ -103,8 +97,7 @@ print(f"{contacts} arm contacts: printed eq. (20) finds {printed_hits}; with z_r
 # %% [markdown]
 # ## Item 21: eq. (21)'s q2 step — lowering can never clear a floor-standing cylinder
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 wall = np.array([[-300.0, 0.0, 40.0, 450.0]])
 q_now = np.append(arm.ik([-330, -150, 300]), 0.0)
 q_next = np.append(arm.ik([-420, 20, 300]), 0.0)
@@ -116,8 +109,7 @@ print("every lowering step still collides:", all(collision.body_hits(arm, q, wal
 # %% [markdown]
 # ## Item 22: the workspace line test samples too coarsely and ignores the sector
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 r_in = arm.workspace_bounds().r_inner
 chord = (np.array([-(r_in - 1), 630.0, 300.0]), np.array([-(r_in - 1), -570.0, 300.0]))
 print("chord 1 mm inside the core: printed test flags it:", vg.leaves_workspace_paper(arm, *chord),
@@ -126,8 +118,7 @@ print("chord 1 mm inside the core: printed test flags it:", vg.leaves_workspace_
 # %% [markdown]
 # ## Item 25: eq. (27) returns the same search line
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 s = cylplan.Scene.example("paper-virtual-goal")
 angles = {round(float(np.degrees(np.arctan2(*vg.moved_midpoint_paper(s.start, s.goal, n)[1::-1]))), 6) for n in (0.2, 0.5, 0.8)}
 print("printed eq. (27): polar angles of the moved m:", sorted(angles))
@@ -137,8 +128,7 @@ print("corrected:                                  ", angles)
 # %% [markdown]
 # ## Items 26 and 27: the joint solve drifts
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 result = cylplan.plan(s, seed=0)
 e = joints.paper_solve_error(arm, result.points)
 print(f"paper-virtual-goal: eq. (28)-(30) q1 error up to {e.max_q1_error_deg:.2f} deg, end effector off by up to "
@@ -147,8 +137,7 @@ print(f"paper-virtual-goal: eq. (28)-(30) q1 error up to {e.max_q1_error_deg:.2f
 # %% [markdown]
 # ## Item 29: "no local minima"
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 trap = cylplan.Scene.example("trap-near-core")
 print("plain field on trap-near-core:", cylplan.plan(trap, params=cylplan.PlannerParams(escape=False)).status.value)
 
@@ -157,8 +146,7 @@ print("plain field on trap-near-core:", cylplan.plan(trap, params=cylplan.Planne
 # `mode="paper"` keeps every printed flaw but the unavoidable ones; on the paper-like scene its
 # path goes through obstacles, where the corrected planner's is clean.
 
-# %%
-# NBVAL_CHECK_OUTPUT
+# %% tags=["nbval-check-output"]
 for mode in ("paper", "corrected"):
     r = cylplan.plan(six, params=cylplan.PlannerParams(mode=mode))
     rep = cylplan.verify(r, six)
