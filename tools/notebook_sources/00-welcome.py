@@ -44,7 +44,8 @@ print("start", scene.start, "goal", scene.goal)
 # %% tags=["nbval-check-output"]
 result = cylplan.plan(scene, seed=0)
 print("status:", result.status.value)
-print("steps:", result.steps, "| path points:", len(result.points), "| virtual goals:", len(result.virtual_goals))
+print("steps:", result.steps, "| path points:", len(result.points),
+      "| virtual goals:", len(result.virtual_goals))
 print(f"path length: {result.length:.1f} mm")
 
 # %% [markdown]
@@ -73,7 +74,8 @@ plt.show()
 paper = cylplan.plan(scene, params=cylplan.PlannerParams(mode="paper"))
 paper_report = cylplan.verify(paper, scene)
 print("paper mode status:", paper.status.value)
-print("collides:", paper_report.collision, "| first colliding set:", paper_report.first_collision)
+print("collides:", paper_report.collision,
+      "| first colliding set:", paper_report.first_collision)
 
 # %% [markdown]
 # ## The series

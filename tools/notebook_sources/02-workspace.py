@@ -43,7 +43,8 @@ workspace_figure(arm)
 # %% tags=["nbval-check-output"]
 for reach in (123.7, 400.0, 704.2):
     p = arm.fk([0.0, 100.0, reach - arm.d4])
-    print(f"L = {reach:6.1f} mm: polar angle of the q1 = 0 edge = {np.degrees(np.arctan2(p[1], p[0])):.2f} deg")
+    angle = np.degrees(np.arctan2(p[1], p[0]))
+    print(f"L = {reach:6.1f} mm: polar angle of the q1 = 0 edge = {angle:.2f} deg")
 
 # %% [markdown]
 # ## Exact test against IK feasibility
@@ -52,11 +53,15 @@ for reach in (123.7, 400.0, 704.2):
 
 # %% tags=["nbval-check-output"]
 rng = np.random.default_rng(0)
-pts = np.column_stack([rng.uniform(-750, 750, 100_000), rng.uniform(-750, 750, 100_000), rng.uniform(150, 660, 100_000)])
+n = 100_000
+pts = np.column_stack([rng.uniform(-750, 750, n),
+                       rng.uniform(-750, 750, n),
+                       rng.uniform(150, 660, n)])
 inside = arm.in_workspace(pts)
 q = arm.ik(pts, check=False)
 feasible = arm.within_limits(np.nan_to_num(q, nan=-1e9)) & np.isfinite(q).all(axis=1)
-print("inside W:", int(inside.sum()), "| IK-feasible:", int(feasible.sum()), "| disagreements:", int((inside != feasible).sum()))
+print("inside W:", int(inside.sum()), "| IK-feasible:", int(feasible.sum()),
+      "| disagreements:", int((inside != feasible).sum()))
 
 # %% [markdown]
 # An unreachable point raises `cylplan.OutOfWorkspace`, naming the bound it breaks:

@@ -30,7 +30,9 @@ repel = vectors.repel_paper(p_h, p_o, rho=300.0)     # eq. (7) gated by eq. (8)
 r = vectors.resultant(attract, [repel])              # eq. (10)
 cos = attract @ r / np.linalg.norm(attract) / np.linalg.norm(r)
 print("|repel| =", round(float(np.linalg.norm(repel)), 1), "mm")
-print("angle between the resultant and the attract vector:", round(float(np.degrees(np.arccos(min(1, cos)))), 6), "deg")
+angle = np.degrees(np.arccos(min(1, cos)))
+print("angle between the resultant and the attract vector:",
+      round(float(angle), 6), "deg")
 
 # %% [markdown]
 # Eq. (11) as printed, P_h_new = α·R/|R|, is a displacement, not a point: it drops "+ P_h"
@@ -50,18 +52,24 @@ print("eq. (12):", vectors.step_size(np.array([40.0]), 60.0, 2.0, 12.0), "mm nea
 # component across the line of motion, and the step slides around the obstacle.
 
 # %% tags=["nbval-check-output"]
-print("weights at D_a = 60, 30, 10, 2 mm:", vectors.repel_weight(np.array([60.0, 30, 10, 2]), rho=60.0, k_rep=1.0))
+weights = vectors.repel_weight(np.array([60.0, 30, 10, 2]), rho=60.0, k_rep=1.0)
+print("weights at D_a = 60, 30, 10, 2 mm:", weights)
 
 # %% [markdown]
 # ## Both fields at one point of a real scene
 # `cylplan.field_at` runs exactly one planner step and returns its record.
 
 # %% tags=["nbval-check-output"]
-scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)], start=p_h, goal=p_g)
+scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)],
+                      start=p_h, goal=p_g)
 for mode in ("paper", "corrected"):
-    rec = cylplan.field_at(scene, p_h, params=cylplan.PlannerParams(mode=mode, rho=300.0))
-    a, res = rec.attract / np.linalg.norm(rec.attract), rec.resultant / np.linalg.norm(rec.resultant)
-    print(f"{mode:9s}: {len(rec.repels)} repel vector(s), the step turns {np.degrees(np.arccos(min(1, a @ res))):.2f} deg")
+    params = cylplan.PlannerParams(mode=mode, rho=300.0)
+    rec = cylplan.field_at(scene, p_h, params=params)
+    a = rec.attract / np.linalg.norm(rec.attract)
+    res = rec.resultant / np.linalg.norm(rec.resultant)
+    turn = np.degrees(np.arccos(min(1, a @ res)))
+    print(f"{mode:9s}: {len(rec.repels)} repel vector(s),",
+          f"the step turns {turn:.2f} deg")
 
 # %% [markdown]
 # ## Explore

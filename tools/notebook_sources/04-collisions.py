@@ -25,13 +25,17 @@ rng = np.random.default_rng(1)
 # (errata item 14):
 
 # %% tags=["nbval-check-output"]
-p_h, p_g, p_ro = np.array([-350.0, 350, 380]), np.array([-380.0, -330, 420]), np.array([-360.0, 100, 0])
+p_h = np.array([-350.0, 350, 380])
+p_g = np.array([-380.0, -330, 420])
+p_ro = np.array([-360.0, 100, 0])
 printed = collision.foot_point_paper(p_h, p_g, p_ro)
 corrected = collision.foot_point(p_h, p_g, p_ro)
 d = (p_g - p_h) / np.linalg.norm(p_g - p_h)
 off_line = lambda p: float(np.linalg.norm(np.cross(p - p_h, d)))  # noqa: E731
-print(f"printed:   D_Cg = {printed['D_Cg']:.1f} mm, P_C {off_line(printed['P_C']):.1f} mm off the line")
-print(f"corrected: P_C = {corrected.round(1)}, {off_line(corrected):.1e} mm off the line")
+print(f"printed:   D_Cg = {printed['D_Cg']:.1f} mm,",
+      f"P_C {off_line(printed['P_C']):.1f} mm off the line")
+print(f"corrected: P_C = {corrected.round(1)},",
+      f"{off_line(corrected):.1e} mm off the line")
 
 # %% [markdown]
 # Even with P_C fixed, testing only P_C ∈ Ō misses real hits, because P_ro sits at the
@@ -42,7 +46,8 @@ print(f"corrected: P_C = {corrected.round(1)}, {off_line(corrected):.1e} mm off 
 # %% tags=["nbval-check-output"]
 hits = foot_hits = 0
 while hits < 400:
-    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
+    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400),  # x, y
+                     rng.uniform(20, 80), rng.uniform(100, 600)]])   # radius, height
     a, b = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
     t, _, _ = collision.segment_entry(a, b, row)
     if np.isfinite(t[0]):
@@ -80,9 +85,13 @@ print(f"arm-obstacle contacts: {found}; the printed eq. (20) detects {printed_fo
 wall = np.array([[-300.0, 0.0, 40.0, 450.0]])
 q_now = np.append(arm.ik([-330, -150, 300]), 0.0)
 q_next = np.append(arm.ik([-420, 20, 300]), 0.0)
-print("arm hits at the next point:", bool(collision.body_hits(arm, q_next, wall, 10, 10, 5).any()))
-delta, i = collision.q2_escape(arm, q_now, q_next, wall, 5.0, np.random.default_rng(0), (10.0, 10.0, 5.0))
-print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm); arm height then {arm.d1 + q_next[1] + delta:.0f} mm over a 450 mm obstacle")
+arm_hits = collision.body_hits(arm, q_next, wall, 10, 10, 5)
+print("arm hits at the next point:", bool(arm_hits.any()))
+delta, i = collision.q2_escape(arm, q_now, q_next, wall, 5.0,
+                               np.random.default_rng(0), (10.0, 10.0, 5.0))
+height = arm.d1 + q_next[1] + delta
+print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm);",
+      f"arm height then {height:.0f} mm over a 450 mm obstacle")
 
 # %% [markdown]
 # ## The cones: eq. (22)–(23)
@@ -94,15 +103,18 @@ print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm); arm height then {arm.d1 
 # %% tags=["nbval-check-output"]
 segments = []
 while len(segments) < 1000:
-    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
+    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400),  # x, y
+                     rng.uniform(20, 80), rng.uniform(100, 600)]])   # radius, height
     a, b = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
     if np.isfinite(collision.segment_entry(a, b, row)[0][0]):
         segments.append((a, b, row))
 for gamma in (90, 60, 30):
     g = np.radians(gamma)
-    printed = sum(bool(collision.ee_cone_select_paper(a, b, r, g)[0]) for a, b, r in segments)
+    printed = sum(bool(collision.ee_cone_select_paper(a, b, r, g)[0])
+                  for a, b, r in segments)
     fixed = sum(bool(collision.ee_cone_select(a, b, r, g)[0]) for a, b, r in segments)
-    print(f"gamma_h = {gamma:2d} deg: printed cone keeps {printed}/1000 hitting obstacles, corrected keeps {fixed}/1000")
+    print(f"gamma_h = {gamma:2d} deg: printed cone keeps {printed}/1000",
+          f"hitting obstacles, corrected keeps {fixed}/1000")
 
 # %% [markdown]
 # Eq. (23) ranks several detected obstacles by (P_h→P_g · P_h→P_ro)/|P_h→P_g|²: the

@@ -26,11 +26,15 @@ margins = cylplan.PlannerParams().margins
 # points for the sector and height band too (errata item 22).
 
 # %% tags=["nbval-check-output"]
-print("printed test says the line leaves W:", vg.leaves_workspace_paper(arm, scene.start, scene.goal))
-print("exact test says the line leaves W:  ", not vg.segment_in_workspace(arm, scene.start, scene.goal))
+print("printed test says the line leaves W:",
+      vg.leaves_workspace_paper(arm, scene.start, scene.goal))
+print("exact test says the line leaves W:  ",
+      not vg.segment_in_workspace(arm, scene.start, scene.goal))
 r_in = arm.workspace_bounds().r_inner
-near_miss = (np.array([-(r_in - 1), 630.0, 300.0]), np.array([-(r_in - 1), -570.0, 300.0]))
-print("a chord 1 mm inside r_ib: printed test says it leaves W:", vg.leaves_workspace_paper(arm, *near_miss),
+near_miss = (np.array([-(r_in - 1), 630.0, 300.0]),
+             np.array([-(r_in - 1), -570.0, 300.0]))
+print("a chord 1 mm inside r_ib: printed test says it leaves W:",
+      vg.leaves_workspace_paper(arm, *near_miss),
       "| exact test:", not vg.segment_in_workspace(arm, *near_miss))
 
 # %% [markdown]
@@ -41,10 +45,12 @@ print("a chord 1 mm inside r_ib: printed test says it leaves W:", vg.leaves_work
 
 # %% tags=["nbval-check-output"]
 m = vg.midpoint(scene.start, scene.goal)
-v = vg.find_virtual_goal(arm, scene.obstacle_array, scene.start, scene.goal, np.random.default_rng(0), margins)
+v = vg.find_virtual_goal(arm, scene.obstacle_array, scene.start, scene.goal,
+                         np.random.default_rng(0), margins)
 print("m   =", m.round(1))
 print("V_g =", v.round(1))
-print("proper:", vg.is_proper(arm, scene.obstacle_array, scene.start, scene.goal, v, margins))
+print("proper:",
+      vg.is_proper(arm, scene.obstacle_array, scene.start, scene.goal, v, margins))
 
 # %% [markdown]
 # ## Eq. (27): moving m
@@ -57,8 +63,10 @@ print("proper:", vg.is_proper(arm, scene.obstacle_array, scene.start, scene.goal
 for n_d in (0.25, 0.5, 0.75):
     p = vg.moved_midpoint_paper(scene.start, scene.goal, n_d)
     c = vg.moved_midpoint(scene.start, scene.goal, n_d)
-    print(f"n_d = {n_d}: printed m at polar angle {np.degrees(np.arctan2(p[1], p[0])):.2f} deg, "
-          f"corrected m at {np.degrees(np.arctan2(c[1], c[0])):.2f} deg")
+    printed_angle = np.degrees(np.arctan2(p[1], p[0]))
+    corrected_angle = np.degrees(np.arctan2(c[1], c[0]))
+    print(f"n_d = {n_d}: printed m at polar angle {printed_angle:.2f} deg, "
+          f"corrected m at {corrected_angle:.2f} deg")
 
 # %% [markdown]
 # ## Planning through the virtual goal

@@ -40,13 +40,18 @@ def straight(a, b, spacing=1.2):
 path = straight([-150, 500, 300], [-500, -150, 400])
 for label, a in (("a2 = 30 mm (assumed)", arm), ("a2 = 0", cylplan.Arm(a2=0.0))):
     e = joints.paper_solve_error(a, path)
-    print(f"{label:20s}: max q1 error {e.max_q1_error_deg:.3f} deg, max end-effector error {e.max_position_error_mm:.2f} mm")
+    print(f"{label:20s}: max q1 error {e.max_q1_error_deg:.3f} deg,",
+          f"max end-effector error {e.max_position_error_mm:.2f} mm")
 
 # %%
 e = joints.paper_solve_error(arm, path)
 fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-axes[0].plot(e.q1_error_deg); axes[0].set_title("q1 error of eq. (28) (deg)"); axes[0].set_xlabel("path point")
-axes[1].plot(e.position_error_mm); axes[1].set_title("end-effector error (mm)"); axes[1].set_xlabel("path point")
+axes[0].plot(e.q1_error_deg)
+axes[0].set_title("q1 error of eq. (28) (deg)")
+axes[1].plot(e.position_error_mm)
+axes[1].set_title("end-effector error (mm)")
+for ax in axes:
+    ax.set_xlabel("path point")
 plt.show()
 
 # %% [markdown]
@@ -59,7 +64,8 @@ for name in ("paper-six-obstacles", "paper-virtual-goal"):
     scene = cylplan.Scene.example(name)
     result = cylplan.plan(scene, seed=0)
     e = joints.paper_solve_error(scene.arm, result.points)
-    print(f"{name}: max q1 error {e.max_q1_error_deg:.2f} deg, max end-effector error {e.max_position_error_mm:.1f} mm")
+    print(f"{name}: max q1 error {e.max_q1_error_deg:.2f} deg,",
+          f"max end-effector error {e.max_position_error_mm:.1f} mm")
 
 # %% [markdown]
 # ## Eq. (30)'s singularities
@@ -70,4 +76,5 @@ for name in ("paper-six-obstacles", "paper-virtual-goal"):
 # %% tags=["nbval-check-output"]
 for deg in (0, 90, 180):
     q1 = np.radians(deg)
-    print(f"q1 = {deg:3d} deg: q3 from eq. (30) = {joints.q3_paper(arm, arm.fk([q1, 100, 250]), q1):.6f} mm (true 250)")
+    q3 = joints.q3_paper(arm, arm.fk([q1, 100, 250]), q1)
+    print(f"q1 = {deg:3d} deg: q3 from eq. (30) = {q3:.6f} mm (true 250)")

@@ -25,10 +25,13 @@ scene = cylplan.Scene.example("paper-six-obstacles")
 
 # %% tags=["nbval-check-output"]
 params = cylplan.PlannerParams()
-print(f"rho = {params.rho} mm, alpha = {params.alpha_near}/{params.alpha_far} mm, F = {params.arm_margin} mm, "
-      f"F_ee = {params.ee_margin} mm, u = {params.q2_step} mm, gamma_h = {np.degrees(params.cone_half_angle):.0f} deg")
+print(f"rho = {params.rho} mm, alpha = {params.alpha_near}/{params.alpha_far} mm, "
+      f"F = {params.arm_margin} mm, F_ee = {params.ee_margin} mm, "
+      f"u = {params.q2_step} mm, "
+      f"gamma_h = {np.degrees(params.cone_half_angle):.0f} deg")
 result = cylplan.plan(scene, params=params, seed=0)
-print("status:", result.status.value, "| steps:", result.steps, "| points:", len(result.points))
+print("status:", result.status.value, "| steps:", result.steps,
+      "| points:", len(result.points))
 print("events:", sorted({e.split(':')[0] for _, e in result.events}))
 print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
 
@@ -77,7 +80,8 @@ trap = cylplan.Scene.example("trap-near-core")
 plain = cylplan.plan(trap, params=params.replace(escape=False), seed=0)
 escaped = cylplan.plan(trap, params=params, seed=0)
 print("without escape:", plain.status.value)
-print("with escape:   ", escaped.status.value, "after", escaped.escapes, "escape waypoint(s); verify",
+print("with escape:   ", escaped.status.value, "after", escaped.escapes,
+      "escape waypoint(s); verify",
       "clean" if cylplan.verify(escaped, trap).ok else "PROBLEMS")
 
 # %%
@@ -94,7 +98,8 @@ plt.show()
 # %% tags=["nbval-check-output"]
 paper = cylplan.plan(scene, params=params.replace(mode="paper"))
 report = cylplan.verify(paper, scene)
-print("paper mode:", paper.status.value, "| first colliding joint set:", report.first_collision,
+print("paper mode:", paper.status.value,
+      "| first colliding joint set:", report.first_collision,
       f"| deepest overlap {-report.min_clearance:.1f} mm")
 
 # %% [markdown]

@@ -50,7 +50,8 @@ cell
 # %% tags=["nbval-check-output"]
 cell.start()
 print("sent anything:", cell.run is not None)
-print("sets ready:", len(cell.sets), "(the plan resampled so no joint exceeds its speed limit at 100 Hz)")
+print("sets ready:", len(cell.sets),
+      "(the plan resampled so no joint exceeds its speed limit at 100 Hz)")
 
 # %% [markdown]
 # With the emulator nothing real moves, so the box is ticked here; with a real arm, tick it yourself.

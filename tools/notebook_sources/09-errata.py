@@ -33,20 +33,25 @@ p_h, p_g = np.array([-300.0, 300.0, 380.0]), np.array([-380.0, -330.0, 420.0])
 turns = []
 for t in rng.uniform(0.05, 0.95, 1000):
     p_o = p_h + t * (p_g - p_h)
-    r = vectors.resultant(vectors.attract(p_h, p_g), [vectors.repel_paper(p_h, p_o, 1e9)])
     a = vectors.attract(p_h, p_g)
-    turns.append(np.degrees(np.arccos(min(1.0, a @ r / np.linalg.norm(a) / np.linalg.norm(r)))))
-print("printed: the step turns less than 1e-4 deg at every one of 1000 contacts:", max(turns) < 1e-4)
-rec = cylplan.field_at(cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)], start=p_h, goal=p_g), p_h,
-                       params=cylplan.PlannerParams(rho=300.0))
+    r = vectors.resultant(a, [vectors.repel_paper(p_h, p_o, 1e9)])
+    cos = a @ r / np.linalg.norm(a) / np.linalg.norm(r)
+    turns.append(np.degrees(np.arccos(min(1.0, cos))))
+print("printed: the step turns less than 1e-4 deg at every one of 1000 contacts:",
+      max(turns) < 1e-4)
+one_cylinder = cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)],
+                             start=p_h, goal=p_g)
+rec = cylplan.field_at(one_cylinder, p_h, params=cylplan.PlannerParams(rho=300.0))
 a, res = rec.attract, rec.resultant / np.linalg.norm(rec.resultant)
-print(f"corrected (surface normal): the step turns {np.degrees(np.arccos(a @ res)):.2f} deg")
+turn = np.degrees(np.arccos(a @ res))
+print(f"corrected (surface normal): the step turns {turn:.2f} deg")
 
 # %% [markdown]
 # ## Item 10: eq. (11) drops "+ P_h"
 
 # %% tags=["nbval-check-output"]
-print("printed:", vectors.step_paper([0, 3, 4], 5.0), "| corrected:", vectors.step([100, 200, 300], [0, 3, 4], 5.0))
+print("printed:", vectors.step_paper([0, 3, 4], 5.0),
+      "| corrected:", vectors.step([100, 200, 300], [0, 3, 4], 5.0))
 
 # %% [markdown]
 # ## Items 14 and 15: eq. (16)'s foot point, and testing only P_C
@@ -55,15 +60,19 @@ print("printed:", vectors.step_paper([0, 3, 4], 5.0), "| corrected:", vectors.st
 p_ro = np.array([-360.0, 100.0, 0.0])
 printed = collision.foot_point_paper(p_h, p_g, p_ro)
 print(f"printed D_Cg = {printed['D_Cg']:.1f} mm (negative: theta is the supplement)")
-print("printed P_C =", printed["P_C"].round(1), "| corrected P_C =", collision.foot_point(p_h, p_g, p_ro).round(1))
+print("printed P_C =", printed["P_C"].round(1),
+      "| corrected P_C =", collision.foot_point(p_h, p_g, p_ro).round(1))
 hits = found = 0
 while hits < 300:
-    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
+    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400),  # x, y
+                     rng.uniform(20, 80), rng.uniform(100, 600)]])   # radius, height
     a_, b_ = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
     if np.isfinite(collision.segment_entry(a_, b_, row)[0][0]):
         hits += 1
-        found += bool(obs.contains(row, collision.foot_point(a_, b_, [row[0, 0], row[0, 1], 0]))[0])
-print(f"P_C-in-obstacle test finds {found} of {hits} true hits; the exact entry finds {hits}")
+        foot = collision.foot_point(a_, b_, [row[0, 0], row[0, 1], 0])
+        found += bool(obs.contains(row, foot)[0])
+print(f"P_C-in-obstacle test finds {found} of {hits} true hits;",
+      f"the exact entry finds {hits}")
 
 # %% [markdown]
 # ## Item 17: the cone of eq. (22) drops obstacles in the way
@@ -71,13 +80,17 @@ print(f"P_C-in-obstacle test finds {found} of {hits} true hits; the exact entry 
 # %% tags=["nbval-check-output"]
 kept_printed = kept = total = 0
 while total < 500:
-    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400), rng.uniform(20, 80), rng.uniform(100, 600)]])
+    row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400),  # x, y
+                     rng.uniform(20, 80), rng.uniform(100, 600)]])   # radius, height
     a_, b_ = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
     if np.isfinite(collision.segment_entry(a_, b_, row)[0][0]):
         total += 1
-        kept_printed += bool(collision.ee_cone_select_paper(a_, b_, row, np.radians(60))[0])
-        kept += bool(collision.ee_cone_select(a_, b_, row, np.radians(60))[0])
-print(f"gamma_h = 60 deg: printed cone keeps {kept_printed}/{total} obstacles that are hit; corrected keeps {kept}/{total}")
+        gamma = np.radians(60)
+        kept_printed += bool(collision.ee_cone_select_paper(a_, b_, row, gamma)[0])
+        kept += bool(collision.ee_cone_select(a_, b_, row, gamma)[0])
+print(f"gamma_h = 60 deg: printed cone keeps {kept_printed}/{total}",
+      "obstacles that are hit;",
+      f"corrected keeps {kept}/{total}")
 
 # %% [markdown]
 # ## Items 19 and 20: the arm test looks at the wrong height
@@ -89,10 +102,13 @@ for q in rng.uniform(arm.limits[:, 0], arm.limits[:, 1], size=(3000, 4)):
     p_o2, p_rh, _ = arm.body(q)
     for i in np.flatnonzero(obs.horizontal_segment_touches(rows, p_o2, p_rh)):
         contacts += 1
-        printed_hits += collision.arm_distance_paper(arm, q, rows[i], as_printed=True)["collides"]
-        fixed_z_hits += collision.arm_distance_paper(arm, q, rows[i], as_printed=False)["collides"]
-print(f"{contacts} arm contacts: printed eq. (20) finds {printed_hits}; with z_rh = z_h + a3 it finds {fixed_z_hits};"
-      f" the finite-segment test finds {contacts}")
+        printed_test = collision.arm_distance_paper(arm, q, rows[i], as_printed=True)
+        fixed_z_test = collision.arm_distance_paper(arm, q, rows[i], as_printed=False)
+        printed_hits += printed_test["collides"]
+        fixed_z_hits += fixed_z_test["collides"]
+print(f"{contacts} arm contacts: printed eq. (20) finds {printed_hits};",
+      f"with z_rh = z_h + a3 it finds {fixed_z_hits};",
+      f"the finite-segment test finds {contacts}")
 
 # %% [markdown]
 # ## Item 21: eq. (21)'s q2 step — lowering can never clear a floor-standing cylinder
@@ -101,18 +117,22 @@ print(f"{contacts} arm contacts: printed eq. (20) finds {printed_hits}; with z_r
 wall = np.array([[-300.0, 0.0, 40.0, 450.0]])
 q_now = np.append(arm.ik([-330, -150, 300]), 0.0)
 q_next = np.append(arm.ik([-420, 20, 300]), 0.0)
-delta, i = collision.q2_escape(arm, q_now, q_next, wall, 5.0, np.random.default_rng(0), (10.0, 10.0, 5.0))
+delta, i = collision.q2_escape(arm, q_now, q_next, wall, 5.0,
+                               np.random.default_rng(0), (10.0, 10.0, 5.0))
 lowered = [q_next + [0, -k * 5.0, 0, 0] for k in range(1, int(q_next[1] // 5) + 1)]
 print(f"smallest clearing move: q2 {delta:+.0f} mm (i = {i})")
-print("every lowering step still collides:", all(collision.body_hits(arm, q, wall, 10, 10, 5).any() for q in lowered))
+print("every lowering step still collides:",
+      all(collision.body_hits(arm, q, wall, 10, 10, 5).any() for q in lowered))
 
 # %% [markdown]
 # ## Item 22: the workspace line test samples too coarsely and ignores the sector
 
 # %% tags=["nbval-check-output"]
 r_in = arm.workspace_bounds().r_inner
-chord = (np.array([-(r_in - 1), 630.0, 300.0]), np.array([-(r_in - 1), -570.0, 300.0]))
-print("chord 1 mm inside the core: printed test flags it:", vg.leaves_workspace_paper(arm, *chord),
+chord = (np.array([-(r_in - 1), 630.0, 300.0]),
+         np.array([-(r_in - 1), -570.0, 300.0]))
+print("chord 1 mm inside the core: printed test flags it:",
+      vg.leaves_workspace_paper(arm, *chord),
       "| exact test flags it:", not vg.segment_in_workspace(arm, *chord))
 
 # %% [markdown]
@@ -120,9 +140,15 @@ print("chord 1 mm inside the core: printed test flags it:", vg.leaves_workspace_
 
 # %% tags=["nbval-check-output"]
 s = cylplan.Scene.example("paper-virtual-goal")
-angles = {round(float(np.degrees(np.arctan2(*vg.moved_midpoint_paper(s.start, s.goal, n)[1::-1]))), 6) for n in (0.2, 0.5, 0.8)}
+def polar_angle(p):
+    return float(np.degrees(np.arctan2(p[1], p[0])))
+
+
+angles = {round(polar_angle(vg.moved_midpoint_paper(s.start, s.goal, n)), 6)
+          for n in (0.2, 0.5, 0.8)}
 print("printed eq. (27): polar angles of the moved m:", sorted(angles))
-angles = sorted(round(float(np.degrees(np.arctan2(*vg.moved_midpoint(s.start, s.goal, n)[1::-1]))), 2) for n in (0.2, 0.5, 0.8))
+angles = sorted(round(polar_angle(vg.moved_midpoint(s.start, s.goal, n)), 2)
+                for n in (0.2, 0.5, 0.8))
 print("corrected:                                  ", angles)
 
 # %% [markdown]
@@ -131,15 +157,16 @@ print("corrected:                                  ", angles)
 # %% tags=["nbval-check-output"]
 result = cylplan.plan(s, seed=0)
 e = joints.paper_solve_error(arm, result.points)
-print(f"paper-virtual-goal: eq. (28)-(30) q1 error up to {e.max_q1_error_deg:.2f} deg, end effector off by up to "
-      f"{e.max_position_error_mm:.1f} mm; the exact solve: 0")
+print(f"paper-virtual-goal: eq. (28)-(30) q1 error up to {e.max_q1_error_deg:.2f} deg,",
+      f"end effector off by up to {e.max_position_error_mm:.1f} mm; the exact solve: 0")
 
 # %% [markdown]
 # ## Item 29: "no local minima"
 
 # %% tags=["nbval-check-output"]
 trap = cylplan.Scene.example("trap-near-core")
-print("plain field on trap-near-core:", cylplan.plan(trap, params=cylplan.PlannerParams(escape=False)).status.value)
+plain = cylplan.plan(trap, params=cylplan.PlannerParams(escape=False))
+print("plain field on trap-near-core:", plain.status.value)
 
 # %% [markdown]
 # ## The whole printed pipeline
@@ -150,4 +177,5 @@ print("plain field on trap-near-core:", cylplan.plan(trap, params=cylplan.Planne
 for mode in ("paper", "corrected"):
     r = cylplan.plan(six, params=cylplan.PlannerParams(mode=mode))
     rep = cylplan.verify(r, six)
-    print(f"{mode:9s}: {r.status.value:9s} collision: {rep.collision}, minimum clearance {rep.min_clearance:.1f} mm")
+    print(f"{mode:9s}: {r.status.value:9s} collision: {rep.collision},",
+          f"minimum clearance {rep.min_clearance:.1f} mm")
