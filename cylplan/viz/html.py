@@ -7,6 +7,8 @@ import html as html_escape
 import json
 import pathlib
 
+import numpy as np
+
 from .state import SceneState
 
 BUNDLE = pathlib.Path(__import__("meshcat").__file__).parent / "viewer" / "dist" / "main.min.js"
@@ -47,35 +49,37 @@ def bundle_source() -> str:
     return BUNDLE.read_text(encoding="utf-8")
 
 
-def static_html(state: SceneState, title: str = "cylplan", caption: str = "") -> str:
-    """A self-contained page showing ``state`` (animation included)."""
+def static_html(state: SceneState, title: str = "cylplan", caption: str = "", target=(0.0, 0.0, 0.3)) -> str:
+    """A self-contained page showing ``state`` (animation included); the camera orbits ``target`` (world m)."""
     encoded = [base64.b64encode(b).decode("ascii") for b in state.replay()]
     from .meshcat_scene import camera_target_local
 
     return _PAGE.format(title=html_escape.escape(title), caption=html_escape.escape(caption),
-                        target=json.dumps(camera_target_local()),
+                        target=json.dumps(camera_target_local(target)),
                         bundle=bundle_source().replace("</script", "<\\/script"), commands=json.dumps(encoded))
 
 
-def save_html(path, state: SceneState, title: str = "cylplan", caption: str = "") -> pathlib.Path:
+def save_html(path, state: SceneState, title: str = "cylplan", caption: str = "", target=(0.0, 0.0, 0.3)) -> pathlib.Path:
     path = pathlib.Path(path)
     partial = path.with_name(path.name + ".partial")
-    partial.write_text(static_html(state, title, caption), encoding="utf-8")
+    partial.write_text(static_html(state, title, caption, target), encoding="utf-8")
     partial.replace(path)
     return path
 
 
 def plan_html(scene, plan=None, path=None, fps: int = 30, max_frames: int = 500) -> str:
     """The scene, its path and an animation of the plan as one page; written to ``path`` when given."""
-    from .meshcat_scene import animation_command, scene_commands
+    from .meshcat_scene import animation_command, camera_for, scene_commands
 
     state = SceneState()
     state.apply_all(scene_commands(scene, plan))
+    q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(scene.arm.ik(scene.start), 0.0)
+    target = camera_for(scene, q)[1]
     caption = scene.name
     if plan is not None and len(plan.joints) > 1:
         state.apply(animation_command(scene.arm, plan.joints, fps=fps, max_frames=max_frames, repetitions=1000))
         caption = f"{scene.name}: {plan.status.value}, {len(plan.points)} points"
-    text = static_html(state, title=f"cylplan: {scene.name}", caption=caption)
+    text = static_html(state, title=f"cylplan: {scene.name}", caption=caption, target=target)
     if path is not None:
-        save_html(path, state, title=f"cylplan: {scene.name}", caption=caption)
+        save_html(path, state, title=f"cylplan: {scene.name}", caption=caption, target=target)
     return text

@@ -23,8 +23,17 @@ ROOT = "/cylplan"
 COLOURS = {
     "column": 0x7f7f7f, "carriage": 0x1f77b4, "arm": 0xff7f0e, "drop": 0xbcbd22, "gripper": 0x2f2f2f,
     "obstacle": 0xd62728, "start": 0x2ca02c, "goal": 0x1f3fff, "virtual_goal": 0x9467bd, "path": 0x111111,
-    "workspace": 0x8c8c8c, "attract": 0x2ca02c, "repel": 0xd62728, "resultant": 0x111111,
+    "workspace": 0x8c8c8c, "attract": 0x2ca02c, "repel": 0xc51b8a, "resultant": 0x111111, "step": 0x17becf,
+    "floor": 0xe4e4e4, "floor_grid": 0xb4b4b4, "contact": 0xff00ff, "exact": 0x00a0a0,
 }
+#: What each colour means, for the legends (CSS colours).
+LEGEND = {
+    "obstacle": "obstacle", "start": "start", "goal": "goal", "virtual_goal": "virtual goal V_g",
+    "path": "path", "attract": "attract P_h→P_g", "repel": "repel", "resultant": "resultant R",
+    "step": "step direction", "workspace": "workspace W",
+}
+MARKER_RADIUS = 18.0   # mm: start, goal and virtual goal spheres
+PATH_RADIUS = 4.0      # mm: the path is a tube (WebGL lines are one pixel wide whatever their width)
 ARM_LINKS = ("carriage", "arm", "drop", "gripper")
 LINK_WIDTH = 30.0   # mm, drawn size of the horizontal arm's square section
 STAND_ON_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float)  # +y -> +z
@@ -115,20 +124,31 @@ def arm_pose_commands(arm, q) -> list:
 
 
 # -------------------------------------------------------------- markers, path
+def _unlit(colour: int, **properties):
+    """A flat colour, unaffected by the lights: markers and paths read the same from every side."""
+    return g.MeshBasicMaterial(color=colour, **properties)
+
+
+def _stem(name: str, point, colour: int) -> list:
+    """A thin post from the floor to a marker: where a point floats is hard to judge in 3-D without it."""
+    path = _path(ROOT, "markers", f"{name}_stem")
+    height = max(float(point[2]), 1.0)
+    return [SetObject(g.Cylinder(float(_m(height)), float(_m(2.0))), _material(colour, 0.6), path),
+            SetTransform(_translation([point[0], point[1], height / 2.0]) @ STAND_ON_Z, path)]
+
+
 def marker_commands(scene, virtual_goals=()) -> list:
-    """Spheres at the start (green), the goal (blue) and each virtual goal (purple)."""
+    """Spheres on posts at the start (green), the goal (blue) and each virtual goal (purple)."""
     commands = [Delete(_path(ROOT, "markers"))]
-    for name, point, colour in (("start", scene.start, "start"), ("goal", scene.goal, "goal")):
-        commands.append(SetObject(g.Sphere(float(_m(12.0))), _material(COLOURS[colour]), _path(ROOT, "markers", name)))
-        commands.append(SetTransform(_translation(point), _path(ROOT, "markers", name)))
-    for i, v in enumerate(virtual_goals):
-        path = _path(ROOT, "markers", f"virtual_goal_{i}")
-        commands.append(SetObject(g.Sphere(float(_m(12.0))), _material(COLOURS["virtual_goal"]), path))
-        commands.append(SetTransform(_translation(v), path))
+    named = [("start", scene.start, "start"), ("goal", scene.goal, "goal")]
+    named += [(f"virtual_goal_{i}", v, "virtual_goal") for i, v in enumerate(virtual_goals)]
+    for name, point, colour in named:
+        commands += point_marker_commands(name, point, COLOURS[colour], MARKER_RADIUS)
+        commands += _stem(name, point, COLOURS[colour])
     return commands
 
 
-def point_marker_commands(name: str, point, colour: int, radius_mm: float = 15.0) -> list:
+def point_marker_commands(name: str, point, colour: int, radius_mm: float = MARKER_RADIUS) -> list:
     """One sphere marker at ``point`` (mm), replacing any earlier marker of that name."""
     path = _path(ROOT, "markers", name)
     return [SetObject(g.Sphere(float(_m(radius_mm))), _material(colour), path), SetTransform(_translation(point), path)]
@@ -139,14 +159,43 @@ def clear_command() -> Delete:
     return Delete(_path(ROOT))
 
 
-def path_commands(points, name: str = "path", colour: int = COLOURS["path"]) -> list:
-    """The end-effector path as a line."""
+def tube_mesh(points, radius: float, sides: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (N·sides, 3) and faces of a tube of ``radius`` along a polyline (mm in, mm out)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-6])
+    points = points[keep]
+    tangent = np.gradient(points, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    # A side vector perpendicular to the tangent: z x t, or x x t where the path runs vertically.
+    reference = np.where(np.abs(tangent[:, 2:3]) > 0.9, [[1.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]])
+    side = np.cross(reference, tangent)
+    side /= np.linalg.norm(side, axis=1, keepdims=True)
+    up = np.cross(tangent, side)
+    angles = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    ring = np.cos(angles)[None, :, None] * side[:, None, :] + np.sin(angles)[None, :, None] * up[:, None, :]
+    vertices = (points[:, None, :] + radius * ring).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(len(points) - 1), np.arange(sides), indexing="ij")
+    a, b = i * sides + j, i * sides + (j + 1) % sides
+    c, d = a + sides, b + sides
+    faces = np.concatenate([np.stack([a, c, b], -1).reshape(-1, 3), np.stack([b, c, d], -1).reshape(-1, 3)])
+    return vertices, faces
+
+
+def path_commands(points, name: str = "path", colour: int = COLOURS["path"], radius_mm: float = PATH_RADIUS,
+                  **material) -> list:
+    """The end-effector path as a tube ``radius_mm`` thick, so it can be seen at any zoom."""
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     path = _path(ROOT, name)
-    if len(points) < 2:
+    if len(points) < 2 or np.ptp(points, axis=0).max() < 1e-6:
         return [Delete(path)]
-    vertices = _m(points).T.astype(np.float32)
-    return [SetObject(g.Line(g.PointsGeometry(vertices), g.LineBasicMaterial(color=colour)), path=path)]
+    vertices, faces = tube_mesh(points, radius_mm)
+    return [SetObject(g.TriangularMeshGeometry(_m(vertices), faces), _unlit(colour, **material), path=path)]
+
+
+def segment_commands(name: str, a, b, colour: int, radius_mm: float = 3.0, on_top: bool = False) -> list:
+    """A straight segment a→b as a thin tube; ``on_top`` draws it over everything (depth test off)."""
+    extra = {"depthTest": False, "transparent": True} if on_top else {}
+    return path_commands(np.array([a, b], dtype=float), name=name, colour=colour, radius_mm=radius_mm, **extra)
 
 
 def workspace_commands(arm, n: int = 96) -> list:
@@ -168,11 +217,41 @@ def workspace_commands(arm, n: int = 96) -> list:
                       path=_path(ROOT, "workspace"))]
 
 
+def floor_commands(radius_mm: float, spacing_mm: float = 100.0) -> list:
+    """A floor disc with a 100 mm grid under the scene, in place of meshcat's 20 m grid (a band at the horizon)."""
+    disc = _path(ROOT, "floor", "disc")
+    commands = [SetProperty("visible", False, _path("/Grid")), SetProperty("visible", False, _path("/Axes")),
+                SetObject(g.Cylinder(float(_m(4.0)), float(_m(radius_mm))), _material(COLOURS["floor"]), disc),
+                SetTransform(_translation([0.0, 0.0, -2.5]) @ STAND_ON_Z, disc)]
+    ticks = np.arange(-np.floor(radius_mm / spacing_mm), np.floor(radius_mm / spacing_mm) + 1) * spacing_mm
+    segments = []
+    for t in ticks:
+        half = np.sqrt(max(radius_mm ** 2 - t ** 2, 0.0))
+        segments += [([t, -half, 0.5], [t, half, 0.5]), ([-half, t, 0.5], [half, t, 0.5])]
+    vertices = _m(np.array(segments).reshape(-1, 3)).T.astype(np.float32)
+    commands.append(SetObject(g.LineSegments(g.PointsGeometry(vertices), g.LineBasicMaterial(color=COLOURS["floor_grid"])),
+                              path=_path(ROOT, "floor", "grid")))
+    return commands
+
+
+def background_commands() -> list:
+    """A pale sky, so dark paths and coloured vectors stand out (meshcat's default is blue to navy)."""
+    return [SetProperty("top_color", [0.97, 0.98, 1.0], _path("/Background")),
+            SetProperty("bottom_color", [0.82, 0.85, 0.9], _path("/Background"))]
+
+
 # ------------------------------------------------------------------- vectors
-def arrow_commands(name: str, origin, vector, colour: int, length_mm: float | None = None) -> list:
+#: Drawn length of a unit vector by default: 2·a3 = 120 mm for the default arm, so a vector is never a speck.
+UNIT_MM = 120.0
+MAX_UNITS = 4.0  # longer vectors (the repel weight is unbounded at contact) are drawn at this many units
+
+
+def arrow_commands(name: str, origin, vector, colour: int, length_mm: float | None = None,
+                   shaft_radius_mm: float = 6.0, on_top: bool = True) -> list:
     """An arrow (meshcat has none): a shaft cylinder and a cone, from ``origin`` along ``vector`` (mm).
 
     ``length_mm`` draws the direction at that length; by default the vector's own length.
+    ``on_top`` switches the depth test off, so no column or obstacle hides the arrow.
     """
     origin = np.asarray(origin, dtype=float)
     vector = np.asarray(vector, dtype=float)
@@ -181,7 +260,7 @@ def arrow_commands(name: str, origin, vector, colour: int, length_mm: float | No
     if norm < 1e-12:
         return [Delete(path)]
     length = length_mm if length_mm is not None else norm
-    head = min(25.0, 0.35 * length)
+    head = min(6.0 * shaft_radius_mm, 0.4 * length)
     shaft = max(length - head, 1e-3)
     rotation = _rotation_y_to(vector / norm)
     base = np.eye(4)
@@ -190,25 +269,48 @@ def arrow_commands(name: str, origin, vector, colour: int, length_mm: float | No
     shaft_t, head_t = base.copy(), base.copy()
     shaft_t[:3, 3] += rotation[:, 1] * float(_m(shaft / 2))
     head_t[:3, 3] += rotation[:, 1] * float(_m(shaft + head / 2))
-    material = _material(colour)
+    extra = {"depthTest": False, "transparent": True} if on_top else {}
+    material = g.MeshLambertMaterial(color=colour, **extra)
     return [
-        SetObject(g.Cylinder(float(_m(shaft)), float(_m(3.0))), material, _path(ROOT, "vectors", name, "shaft")),
+        SetObject(g.Cylinder(float(_m(shaft)), float(_m(shaft_radius_mm))), material,
+                  _path(ROOT, "vectors", name, "shaft")),
         SetTransform(shaft_t, _path(ROOT, "vectors", name, "shaft")),
-        SetObject(g.Cylinder(float(_m(head)), radiusTop=0.0, radiusBottom=float(_m(8.0))), material,
+        SetObject(g.Cylinder(float(_m(head)), radiusTop=0.0, radiusBottom=float(_m(2.4 * shaft_radius_mm))), material,
                   _path(ROOT, "vectors", name, "head")),
         SetTransform(head_t, _path(ROOT, "vectors", name, "head")),
     ]
 
 
-def step_vector_commands(record, scale_mm: float = 80.0) -> list:
-    """The vectors of one planner step (a ``StepRecord``): attract, each repel, and the resultant."""
+def drawn_length(vector, unit, unit_mm: float = UNIT_MM) -> float:
+    """The drawn length of ``vector`` when ``unit`` is one unit long: ``unit_mm`` per unit, at most MAX_UNITS."""
+    return unit_mm * min(MAX_UNITS, float(np.linalg.norm(vector)) / max(float(unit), 1e-12))
+
+
+def step_vector_commands(record, unit_mm: float = UNIT_MM) -> list:
+    """The vectors of one planner step (a ``StepRecord``) at a scale one can read.
+
+    Every vector is measured in units of the attract vector (one unit in the
+    corrected field, which normalises it; |P_h P_g| mm in the printed one), so
+    both fields are drawn alike: ``unit_mm`` millimetres per unit. The step's
+    direction R/|R| is drawn one unit long (its real length α is 2 or 12 mm).
+    """
     commands = [Delete(_path(ROOT, "vectors"))]
-    commands += arrow_commands("attract", record.point, record.attract, COLOURS["attract"], scale_mm)
+    unit = float(np.linalg.norm(record.attract))
+    commands += arrow_commands("attract", record.point, record.attract, COLOURS["attract"], drawn_length(
+        record.attract, unit, unit_mm), shaft_radius_mm=7.0)
     for i, v in record.repels:
-        commands += arrow_commands(f"repel_{i}", record.point, v, COLOURS["repel"],
-                                   scale_mm * min(3.0, float(np.linalg.norm(v))))
-    commands += arrow_commands("resultant", record.point, record.resultant, COLOURS["resultant"], scale_mm)
+        commands += arrow_commands(f"repel_{i}", record.point, v, COLOURS["repel"], drawn_length(v, unit, unit_mm),
+                                   shaft_radius_mm=7.0)
+    commands += arrow_commands("resultant", record.point, record.resultant, COLOURS["resultant"],
+                               drawn_length(record.resultant, unit, unit_mm), shaft_radius_mm=5.0)
+    commands += arrow_commands("step", record.point, record.resultant, COLOURS["step"], 0.55 * unit_mm,
+                               shaft_radius_mm=9.0)
     return commands
+
+
+def vectors_visible_command(visible: bool) -> SetProperty:
+    """Show or hide every vector at once (the explorers' "show vectors" toggle)."""
+    return SetProperty("visible", bool(visible), _path(ROOT, "vectors"))
 
 
 def _rotation_y_to(direction) -> np.ndarray:
@@ -250,33 +352,112 @@ class _AnimationTarget:
         self.path = path
 
 
-#: Where the camera looks (world metres): the middle of the default workspace, not the column's foot.
-CAMERA_TARGET_M = (-0.25, 0.0, 0.3)
-CAMERA_POSITION_M = (0.55, -0.85, 0.95)
+# --------------------------------------------------------------------- camera
+VERTICAL_FOV_DEG = 36.0   # narrower than meshcat's 75°: less distortion near the camera
+ASPECT = 2.2              # width / height of a viewer in a notebook column (1000 x 460 px)
+ELEVATION_DEG = 20.0      # how far above the horizontal the camera looks down
 
 
-def camera_target_local(target_m=CAMERA_TARGET_M) -> list:
+def scene_points(scene) -> np.ndarray:
+    """Points (N, 3) in mm outlining what a view must hold: W's rims, the column, each obstacle, the markers."""
+    arm = scene.arm
+    q1 = np.linspace(*arm.q1_limits, 48)
+    points = [np.array([[0.0, 0.0, 0.0], [0.0, 0.0, arm.d1 + arm.q2_limits[1]], scene.start, scene.goal])]
+    for q2 in arm.q2_limits:
+        for q3 in arm.q3_limits:
+            points.append(arm.fk(np.column_stack([q1, np.full(48, q2), np.full(48, q3)])))
+    angle = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    for c in scene.obstacles:
+        ring = np.column_stack([c.x + c.radius * np.cos(angle), c.y + c.radius * np.sin(angle)])
+        points += [np.column_stack([ring, np.zeros(12)]), np.column_stack([ring, np.full(12, c.height)])]
+    return np.concatenate(points)
+
+
+def scene_box(scene) -> np.ndarray:
+    """Corners (2, 3) in mm of the box holding ``scene_points``."""
+    points = scene_points(scene)
+    return np.array([points.min(axis=0), points.max(axis=0)])
+
+
+def arm_plane_normal(arm, q) -> np.ndarray:
+    """Horizontal unit normal of the arm's vertical plane (the plane of the column and the arm) at joints q."""
+    p_o2, p_rh, _ = arm.body(np.asarray(q, dtype=float))
+    along = np.array([p_rh[0] - p_o2[0], p_rh[1] - p_o2[1], 0.0])
+    along /= max(np.linalg.norm(along), 1e-12)
+    return np.array([-along[1], along[0], 0.0])
+
+
+def camera_for(scene, q, aspect: float = ASPECT, elevation_deg: float = ELEVATION_DEG):
+    """(position, target) in world metres: the whole scene in view, looking across the arm's plane at q.
+
+    The camera looks along the normal of the arm's vertical plane, from the
+    side away from most obstacles (so they do not stand between it and the
+    arm), ``elevation_deg`` above the horizontal, and backs off until every
+    one of ``scene_points`` fits the field of view.
+    """
+    box = scene_box(scene)
+    target = box.mean(axis=0)
+    normal = arm_plane_normal(scene.arm, q)
+    obstacles = np.array([[c.x, c.y] for c in scene.obstacles]).reshape(-1, 2)
+    bulk = obstacles.mean(axis=0) if len(obstacles) else target[:2]
+    if normal[:2] @ (bulk - target[:2]) > 0:
+        normal = -normal
+    e = np.radians(elevation_deg)
+    back = np.cos(e) * normal + np.array([0.0, 0.0, np.sin(e)])          # target -> camera
+    right = np.cross([0.0, 0.0, 1.0], back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    corners = scene_points(scene) - target
+    tan_v = np.tan(np.radians(VERTICAL_FOV_DEG) / 2)
+    tan_h = tan_v * aspect
+    # Distance at which each corner just fits: |x| <= tan_h (d - depth), |y| <= tan_v (d - depth).
+    depth = corners @ back
+    need = np.maximum(np.abs(corners @ right) / tan_h, np.abs(corners @ up) / tan_v) + depth
+    distance = 1.04 * float(need.max())
+    return _m(target + distance * back), _m(target)
+
+
+def camera_target_local(target_m) -> list:
     """The orbit target in the camera's y-up frame (world (x, y, z) is (x, z, −y) there)."""
-    x, y, z = target_m
+    x, y, z = (float(v) for v in target_m)
     return [x, z, -y]
 
 
-def camera_commands(position_m=CAMERA_POSITION_M) -> list:
-    """A view from above and to the side that frames the workspace; ``position_m`` is in world metres.
+def camera_commands(position_m) -> list:
+    """Place meshcat's default camera at ``position_m`` (world metres).
 
     meshcat's default camera lives in a frame turned +90° about x (y up), so
     world (x, y, z) is written there as (x, z, −y).
     """
-    x, y, z = position_m
-    return [SetProperty("position", [x, z, -y], _path("/Cameras/default/rotated/<object>"))]
+    x, y, z = (float(v) for v in position_m)
+    camera = _path("/Cameras/default/rotated/<object>")
+    return [SetProperty("fov", VERTICAL_FOV_DEG, camera), SetProperty("position", [x, z, -y], camera)]
 
 
-def scene_commands(scene, plan=None, q=None, workspace: bool = True) -> list:
-    """Everything for a full view: camera, workspace, obstacles, markers, arm (at q or the plan's start), path."""
+# ------------------------------------------------------------ labels, legend
+def obstacle_labels(scene) -> list[dict]:
+    """An index label above each obstacle (meshcat has no text: the viewer draws these as an HTML overlay)."""
+    return [{"text": str(i), "position": [float(v) for v in _m([c.x, c.y, c.height + 25.0])], "colour": "#d62728"}
+            for i, c in enumerate(scene.obstacles)]
+
+
+def css(colour: int) -> str:
+    return f"#{colour:06x}"
+
+
+def legend(*keys) -> list[list[str]]:
+    """Legend rows [label, CSS colour] for the named colours."""
+    return [[LEGEND[k], css(COLOURS[k])] for k in keys]
+
+
+def scene_commands(scene, plan=None, q=None, workspace: bool = True, camera: bool = True) -> list:
+    """Everything for a full view: camera, floor, workspace, obstacles, markers, arm (at q or the plan's start), path."""
     arm = scene.arm
     if q is None:
         q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(arm.ik(scene.start), 0.0)
-    commands = camera_commands()
+    commands = background_commands() + floor_commands(float(np.abs(scene_box(scene)[:, :2]).max()) + 60.0)
+    if camera:
+        commands += camera_commands(camera_for(scene, q)[0])
     if workspace:
         commands += workspace_commands(arm)
     commands += obstacle_commands(scene)

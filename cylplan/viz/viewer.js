@@ -26,26 +26,106 @@ function loadMeshCat(model) {
   return window.__cylplanMeshCat;
 }
 
+function overlay(frame, className, css) {
+  const div = document.createElement("div");
+  div.className = className;
+  div.style.cssText = css;
+  frame.appendChild(div);
+  return div;
+}
+
+function drawLegend(box, rows) {
+  // rows: [[label, CSS colour], ...]; built with textContent, never innerHTML.
+  box.replaceChildren();
+  box.style.display = rows.length ? "block" : "none";
+  for (const [label, colour] of rows) {
+    const row = document.createElement("div");
+    const swatch = document.createElement("span");
+    swatch.style.cssText = `display:inline-block;width:12px;height:12px;margin-right:6px;` +
+      `vertical-align:-1px;border-radius:2px;background:${colour}`;
+    row.appendChild(swatch);
+    row.appendChild(document.createTextNode(label));
+    box.appendChild(row);
+  }
+}
+
 async function render({ model, el }) {
   const frame = document.createElement("div");
   frame.className = "cylplan-viewer";
   frame.style.position = "relative"; // meshcat appends its control panel to the pane's parent
   frame.style.width = "100%";
   frame.style.height = `${model.get("height")}px`;
+  frame.style.overflow = "hidden";
   const pane = document.createElement("div");
   pane.style.width = "100%";
   pane.style.height = "100%";
   frame.appendChild(pane);
   el.appendChild(frame);
+  const legend = overlay(frame, "cylplan-legend",
+    "position:absolute;left:8px;top:8px;font:12px/1.5 sans-serif;color:#222;" +
+    "background:rgba(255,255,255,0.85);padding:4px 8px;border-radius:4px;pointer-events:none");
+  const labels = overlay(frame, "cylplan-labels", "position:absolute;inset:0;pointer-events:none;overflow:hidden");
+  const hint = overlay(frame, "cylplan-hint",
+    "position:absolute;right:8px;bottom:8px;font:11px sans-serif;color:#333;" +
+    "background:rgba(255,255,255,0.8);padding:2px 6px;border-radius:4px;pointer-events:none");
 
   const MeshCat = await loadMeshCat(model);
   const viewer = new MeshCat.Viewer(pane);
   const setSize = viewer.set_3d_pane_size.bind(viewer);
   // meshcat sizes itself from the window; size it from the pane instead.
   viewer.set_3d_pane_size = (w, h) => setSize(w ?? pane.clientWidth, h ?? pane.clientHeight);
-  const target = model.get("camera_target");
-  viewer.controls.target.set(target[0], target[1], target[2]);
-  viewer.controls.update();
+  const aim = () => {
+    const target = model.get("camera_target");
+    viewer.controls.target.set(target[0], target[1], target[2]);
+    viewer.controls.update();
+    viewer.set_dirty();
+  };
+  aim();
+
+  // The wheel scrolls the page until the view is clicked (or Ctrl/Shift is held); leaving the view ends it.
+  const engage = (on) => {
+    viewer.controls.enableZoom = on;
+    hint.textContent = on ? "wheel: zoom · drag: turn · right-drag: pan" : "click the view to zoom with the wheel";
+    frame.dataset.zoomEngaged = on ? "1" : "0";
+  };
+  engage(false);
+  pane.addEventListener("pointerdown", () => engage(true));
+  frame.addEventListener("pointerleave", () => engage(false));
+  pane.addEventListener("wheel", (event) => {
+    if (event.ctrlKey || event.shiftKey) engage(true);
+  }, { capture: true, passive: true });
+
+  // Labels: world points (metres) projected into the pane every frame the camera may have moved.
+  let labelItems = [];
+  const buildLabels = () => {
+    labels.replaceChildren();
+    labelItems = model.get("labels").map((item) => {
+      const span = document.createElement("span");
+      span.textContent = item.text;
+      span.style.cssText = "position:absolute;transform:translate(-50%,-100%);font:bold 13px sans-serif;" +
+        `color:${item.colour || "#111"};background:rgba(255,255,255,0.8);padding:0 4px;border-radius:3px`;
+      labels.appendChild(span);
+      return { span, position: item.position };
+    });
+  };
+  let alive = true;
+  const placeLabels = () => {
+    if (!alive) return;
+    const w = pane.clientWidth, h = pane.clientHeight;
+    for (const { span, position } of labelItems) {
+      const p = viewer.camera.position.clone().set(position[0], position[1], position[2]);
+      p.project(viewer.camera);
+      const visible = p.z < 1 && Math.abs(p.x) < 1.1 && Math.abs(p.y) < 1.1;
+      span.style.display = visible ? "block" : "none";
+      span.style.left = `${((p.x + 1) / 2) * w}px`;
+      span.style.top = `${((1 - p.y) / 2) * h}px`;
+    }
+    requestAnimationFrame(placeLabels);
+  };
+  buildLabels();
+  drawLegend(legend, model.get("legend"));
+  requestAnimationFrame(placeLabels);
+
   const observer = new ResizeObserver(() => viewer.set_3d_pane_size());
   observer.observe(pane);
   let applied = 0;
@@ -59,8 +139,12 @@ async function render({ model, el }) {
   };
   model.on("msg:custom", onCommands);
   model.on("change:height", () => { frame.style.height = `${model.get("height")}px`; });
+  model.on("change:camera_target", aim);
+  model.on("change:labels", buildLabels);
+  model.on("change:legend", () => drawLegend(legend, model.get("legend")));
   model.send({ type: "ready" }); // the kernel answers with the whole compacted scene
   return () => {
+    alive = false;
     model.off("msg:custom", onCommands);
     observer.disconnect();
     viewer.animate = () => {}; // ends meshcat's requestAnimationFrame loop

@@ -25,13 +25,19 @@ class Viewer(anywidget.AnyWidget):
     """A meshcat 3-D view in the notebook. ``show_scene``, ``pose``, ``move_obstacle``, ``draw_path``, ``play``."""
 
     _esm = pathlib.Path(__file__).with_name("viewer.js")
-    height = traitlets.Int(420).tag(sync=True)
-    camera_target = traitlets.List(ms.camera_target_local()).tag(sync=True)  # orbit centre, camera frame
+    height = traitlets.Int(460).tag(sync=True)
+    camera_target = traitlets.List([0.0, 0.3, 0.0]).tag(sync=True)  # orbit centre, camera frame (y up)
+    #: Text drawn over the 3-D view at world points (meshcat has no text geometry): [{text, position (m), colour}].
+    labels = traitlets.List([]).tag(sync=True)
+    #: The colour key shown in the view's corner: [[label, CSS colour], ...].
+    legend = traitlets.List([]).tag(sync=True)
 
     def __init__(self, scene=None, plan=None, q=None, **kwargs):
         super().__init__(**kwargs)
         self.state = SceneState()
         self.scene = None
+        self._legend_scene: list = []
+        self._legend_vectors: list = []
         self.sent_commands = 0
         self.on_msg(self._on_message)
         if scene is not None:
@@ -55,10 +61,25 @@ class Viewer(anywidget.AnyWidget):
         self._send_packed(self.state.apply_all(commands))
 
     # ------------------------------------------------------------- the API
-    def show_scene(self, scene, plan=None, q=None, workspace: bool = True) -> None:
-        """Draw a scene (and a plan's path and markers) from nothing."""
+    def show_scene(self, scene, plan=None, q=None, workspace: bool = True, reframe: bool | None = None) -> None:
+        """Draw a scene (and a plan's path and markers) from nothing.
+
+        The camera is framed on the scene the first time (or when ``reframe``);
+        a redraw of the same viewer keeps the view the user has turned to.
+        """
+        reframe = self.scene is None if reframe is None else reframe
         self.scene = scene
-        self.apply([ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace))
+        if reframe:
+            if q is None:
+                q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(scene.arm.ik(scene.start), 0.0)
+            _, target = ms.camera_for(scene, q)
+            self.camera_target = ms.camera_target_local(target)
+        self.apply([ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=reframe))
+        self.labels = ms.obstacle_labels(scene)
+        keys = ["obstacle", "start", "goal"] + (["path"] if plan is not None and len(plan.points) > 1 else [])
+        keys += ["virtual_goal"] if plan is not None and len(plan.virtual_goals) else []
+        self._legend_scene = ms.legend(*keys)
+        self.legend = self._legend_scene + self._legend_vectors
 
     def pose(self, q) -> None:
         """Move the arm to joints q = [q1 rad, q2 mm, q3 mm(, q4 rad)]."""
@@ -74,12 +95,20 @@ class Viewer(anywidget.AnyWidget):
     def draw_markers(self, scene, virtual_goals=()) -> None:
         self.apply(ms.marker_commands(scene, virtual_goals))
 
-    def show_step(self, record, arm_joints=None) -> None:
-        """The vectors of one planner step (and, if given, the arm at that step)."""
-        commands = ms.step_vector_commands(record)
+    def show_step(self, record, arm_joints=None, unit_mm: float = ms.UNIT_MM, visible: bool = True) -> None:
+        """The vectors of one planner step, ``unit_mm`` per unit (and, if given, the arm at that step)."""
+        commands = ms.step_vector_commands(record, unit_mm=unit_mm) + [ms.vectors_visible_command(visible)]
         if arm_joints is not None:
             commands += ms.arm_pose_commands(self._scene().arm, arm_joints)
         self.apply(commands)
+        self._legend_vectors = ms.legend("attract", "repel", "resultant", "step") if visible else []
+        self.legend = self._legend_scene + self._legend_vectors
+
+    def show_vectors(self, visible: bool) -> None:
+        """Show or hide the vectors drawn by ``show_step``."""
+        self.apply([ms.vectors_visible_command(visible)])
+        self._legend_vectors = ms.legend("attract", "repel", "resultant", "step") if visible else []
+        self.legend = self._legend_scene + self._legend_vectors
 
     def play(self, plan, fps: int = 30, repetitions: int = 1) -> None:
         """Animate the arm along a plan's joint sets."""
