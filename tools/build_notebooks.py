@@ -87,6 +87,19 @@ def cells_from(source: str) -> list[Cell]:
     return cells
 
 
+def coalesced(outputs: list) -> list:
+    """Join consecutive chunks of one stream: how the kernel splits them varies from run to run."""
+    joined = []
+    for output in outputs:
+        previous = joined[-1] if joined else None
+        if (output.output_type == "stream" and previous is not None
+                and previous.output_type == "stream" and previous.name == output.name):
+            previous.text += output.text
+        else:
+            joined.append(output)
+    return joined
+
+
 def build(name: str, out_dir: pathlib.Path) -> pathlib.Path:
     source = (SOURCES / f"{name}.py").read_text()
     nb = nbformat.v4.new_notebook()
@@ -107,6 +120,8 @@ def build(name: str, out_dir: pathlib.Path) -> pathlib.Path:
         if CHECK_TAG not in cell.metadata.get("tags", []):
             cell.outputs = []
             cell.execution_count = None  # nbval treats a cell with outputs and no count as unrun
+        else:
+            cell.outputs = coalesced(cell.outputs)
     nb.metadata.pop("widgets", None)
     path = out_dir / f"{name}.ipynb"
     nbformat.write(nb, path)
