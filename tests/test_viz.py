@@ -155,6 +155,53 @@ def test_figures_draw_without_choosing_a_backend(six):
     assert "matplotlib.use(" not in source and "import matplotlib.pyplot" not in source
 
 
+def test_pyplot_free_figures_and_axes_have_a_picture_in_ipython(six, tmp_path):
+    """A shell's display formatter turns them into PNG (what nbconvert and every front end show)."""
+    from IPython.core.interactiveshell import InteractiveShell
+
+    shell = InteractiveShell.instance()
+    assert figures.register_display(shell)
+    scene, result = six
+    fig = figures.workspace_figure(scene.arm, samples=500)
+    data, _ = shell.display_formatter.format(fig)
+    assert data["image/png"][:4] == b"\x89PNG"
+    data, _ = shell.display_formatter.format(figures.top_view(scene, result))
+    assert data["image/png"][:4] == b"\x89PNG"
+    for suffix in ("svg", "png", "pdf"):
+        assert figures.save(fig, tmp_path / f"fig2.{suffix}").stat().st_size > 1000
+    with pytest.raises(cylplan.ParameterError, match="must end in .svg, .png or .pdf"):
+        figures.save(fig, tmp_path / "fig2.jpeg")
+
+
+def test_tube_mesh_follows_the_path_at_its_radius():
+    points = np.array([[0.0, 0, 300], [100, 0, 300], [100, 100, 320], [100, 100, 500]])
+    vertices, faces = ms.tube_mesh(points, 4.0, sides=8)
+    assert vertices.shape == (4 * 8, 3) and faces.max() < len(vertices)
+    ring = vertices[8:16] - points[1]
+    np.testing.assert_allclose(np.linalg.norm(ring, axis=1), 4.0)
+
+
+def test_camera_frames_the_scene_across_the_arms_plane(six):
+    """Within 30 degrees of the arm plane's normal, and every scene point inside the field of view."""
+    scene, result = six
+    q = result.joints[0]
+    position, target = ms.camera_for(scene, q)
+    view = (np.asarray(position) - np.asarray(target)) / np.linalg.norm(np.asarray(position) - target)
+    normal = ms.arm_plane_normal(scene.arm, q)
+    assert np.degrees(np.arccos(abs(view @ normal))) <= 30.0
+    # Project every outline point with the camera and check it lands inside the frame.
+    right = np.cross([0.0, 0.0, 1.0], view)
+    right /= np.linalg.norm(right)
+    up = np.cross(view, right)
+    rel = ms.scene_points(scene) / 1000.0 - np.asarray(position)
+    depth = -(rel @ view)
+    tan_v = np.tan(np.radians(ms.VERTICAL_FOV_DEG) / 2)
+    assert (depth > 0).all()
+    assert (np.abs(rel @ up) / depth <= tan_v).all() and (np.abs(rel @ right) / depth <= tan_v * ms.ASPECT).all()
+    # ... and the scene fills a fair part of it (not the middle third under a large sky).
+    assert (np.abs(rel @ up) / depth).max() > 0.8 * tan_v
+
+
 def test_paper_workspace_curves_lie_on_the_boundary(arm):
     for curve in figures.paper_workspace_curves(arm):
         assert arm.in_workspace(curve).all()

@@ -1,5 +1,8 @@
 """The explorers, driven from Python as a student would drive them in the page."""
 
+import re
+import threading
+
 import numpy as np
 import pytest
 import umsgpack
@@ -10,7 +13,14 @@ from cylplan.viz import meshcat_scene as ms
 
 
 def scene_paths(viewer):
+    """The last command per path of the compacted scene."""
     return {umsgpack.unpackb(b)["path"]: umsgpack.unpackb(b) for b in viewer.state.replay()}
+
+
+def scene_objects(viewer):
+    """The set_object command per path."""
+    commands = (umsgpack.unpackb(b) for b in viewer.state.replay())
+    return {c["path"]: c for c in commands if c["type"] == "set_object"}
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +38,7 @@ def test_teach_pendant_poses_the_arm(six):
     assert q[0] == pytest.approx(np.radians(120.0))
     carriage = scene_paths(pendant.viewer)["/cylplan/arm/carriage"]
     np.testing.assert_allclose(carriage["matrix"], ms.link_transforms(scene.arm, q)["carriage"].T.flatten())
-    assert str(np.round(scene.arm.fk(q), 1).tolist()) in pendant.readout.value
+    assert W.common.mm(scene.arm.fk(q)) in pendant.readout.value
 
 
 def test_workspace_probe_says_why(six):
@@ -39,6 +49,56 @@ def test_workspace_probe_says_why(six):
     assert probe.verdict().startswith("reachable")
     probe.sliders["z"].value = 680.0
     assert "height" in probe.verdict()
+
+
+def test_vector_explorer_opens_on_a_printed_repel_and_a_corrected_turn():
+    """What 03's prose tells the reader to look at is there in the default pose, without touching a slider."""
+    v = W.VectorExplorer()
+    printed, corrected = v.records["paper"], v.records["corrected"]
+    assert printed.repels and v.turn_deg("paper") < 1e-6
+    assert corrected.repels and v.turn_deg("corrected") > 10.0
+    drawn = scene_paths(v.viewer)
+    assert any(p.startswith("/cylplan/vectors/repel_") for p in drawn)
+
+
+def arrow_length_mm(viewer, name):
+    """Drawn length of an arrow: its shaft's length plus its head's (meshcat cylinders are along y)."""
+    paths = scene_objects(viewer)
+    shaft = paths[f"/cylplan/vectors/{name}/shaft"]["object"]["geometries"][0]["height"]
+    head = paths[f"/cylplan/vectors/{name}/head"]["object"]["geometries"][0]["height"]
+    return 1000.0 * (shaft + head)
+
+
+def test_vectors_are_drawn_at_the_chosen_scale_over_everything():
+    v = W.VectorExplorer()
+    assert arrow_length_mm(v.viewer, "attract") == pytest.approx(200.0)  # one unit at the default 200 mm per unit
+    assert arrow_length_mm(v.viewer, "attract") >= 2 * cylplan.Arm().a3
+    material = scene_objects(v.viewer)["/cylplan/vectors/attract/shaft"]["object"]["materials"][0]
+    assert material["depthTest"] is False and material["transparent"] is True
+    v.controls["unit"].value = 300.0
+    assert arrow_length_mm(v.viewer, "attract") == pytest.approx(300.0)
+    repel = next(p for p in scene_paths(v.viewer) if p.startswith("/cylplan/vectors/repel_")).split("/")[3]
+    weight = np.linalg.norm(v.records["corrected"].repels[0][1])
+    assert arrow_length_mm(v.viewer, repel) == pytest.approx(300.0 * weight)
+
+
+def test_show_vectors_hides_and_shows_them():
+    v = W.VectorExplorer()
+    v.show_vectors.value = False
+    assert scene_paths(v.viewer)["/cylplan/vectors"]["value"] is False
+    assert not any("attract" in row[0] for row in v.viewer.legend)
+    v.show_vectors.value = True
+    assert scene_paths(v.viewer)["/cylplan/vectors"]["value"] is True
+    assert any("attract" in row[0] for row in v.viewer.legend)
+
+
+def test_printed_and_corrected_fields_draw_different_repel_vectors():
+    v = W.VectorExplorer()
+    corrected = {p: d for p, d in scene_paths(v.viewer).items() if p.startswith("/cylplan/vectors/repel")}
+    v.mode.value = "paper"
+    printed = {p: d for p, d in scene_paths(v.viewer).items() if p.startswith("/cylplan/vectors/repel")}
+    assert corrected.keys() == printed.keys()
+    assert any(not np.allclose(corrected[p].get("matrix", 0), printed[p].get("matrix", 0)) for p in printed)
 
 
 def test_vector_explorer_shows_the_printed_repel_cannot_turn():
@@ -62,9 +122,11 @@ def test_step_explorer_scrubs_the_trace(six):
     scene, result = six
     explorer = W.StepExplorer(scene, result)
     k = next(i for i, r in enumerate(result.trace) if r.repels)
-    explorer.step.value = k
     record = result.trace[k]
+    explorer.step.value = record.index
+    assert explorer.record().index == record.index == k + 1
     assert f"{record.alpha:g} mm" in explorer.readout.value
+    assert f"<td>{record.index} of {len(result.trace)}</td>" in explorer.readout.value  # slider and readout agree
     paths = scene_paths(explorer.viewer)
     assert "/cylplan/vectors/attract/shaft" in paths and f"/cylplan/vectors/repel_{record.repels[0][0]}/head" in paths
     carriage = paths["/cylplan/arm/carriage"]["matrix"]
@@ -86,6 +148,63 @@ def test_scene_editor_replans_and_redraws(six):
     assert "reached" in editor.readout.value
     line = scene_paths(editor.viewer)["/cylplan/path"]
     assert line["type"] == "set_object"
+
+
+def test_scene_editor_opens_on_the_exact_scene(six):
+    """The sliders' grids pass through the scene's values, so showing the editor moves nothing."""
+    scene, _ = six
+    editor = W.SceneEditor(scene)
+    for control, value in ((editor.x, scene.obstacles[0].x), (editor.y, scene.obstacles[0].y),
+                           *zip(editor.goal.values(), scene.goal)):
+        k = (value - control.min) / control.step
+        assert control.value == value and abs(k - round(k)) < 1e-9, (control.description, control.min)
+    for i, c in enumerate(scene.obstacles):
+        editor.which.value = i
+        for control, value in ((editor.x, c.x), (editor.y, c.y)):
+            k = (value - control.min) / control.step
+            assert control.value == value and abs(k - round(k)) < 1e-9
+    assert editor.scene.obstacles == scene.obstacles and editor.replans == 1  # picking replans nothing
+
+
+def test_scene_editor_messages_round_their_numbers(six):
+    scene, _ = six
+    editor = W.SceneEditor(scene)
+    c = scene.obstacles[0]
+    editor.goal["x"].value, editor.goal["y"].value = c.x + 1.0 / 3.0, c.y
+    text = editor.readout.value
+    assert "not a valid scene" in text and "mm" in text
+    assert not re.search(r"\d\.\d{3,}", text), text
+
+
+class GatedEditor(W.SceneEditor):
+    """A scene editor whose second plan waits at a gate, so the test can move sliders while it runs."""
+
+    def __init__(self, *args, **kwargs):
+        self.gate, self.started, self.planned = threading.Event(), threading.Event(), []
+        super().__init__(*args, **kwargs)
+
+    def _plan(self, scene):
+        self.planned.append(scene.goal.copy())
+        if len(self.planned) == 2:
+            self.started.set()
+            self.gate.wait(30)
+        return super()._plan(scene)
+
+
+def test_scene_editor_drops_stale_moves_and_the_latest_wins(six):
+    scene, _ = six
+    editor = GatedEditor(scene, background=True)
+    goal_y = editor.goal["y"]
+    goal_y.value = goal_y.value - 5.0          # this plan starts, and waits at the gate
+    assert editor.started.wait(30)
+    moves = [goal_y.value - 5.0 * k for k in range(1, 26)]
+    for y in moves:                            # a drag through 25 positions while it runs
+        goal_y.value = y
+    editor.gate.set()
+    assert editor.settle(30)
+    assert len(editor.planned) == 3            # the first, the gated one, and only the latest move
+    assert editor.planned[-1][1] == moves[-1] and editor.scene.goal[1] == moves[-1]
+    assert editor.result.status is cylplan.Status.REACHED
 
 
 def test_scene_editor_keeps_the_last_good_scene_on_bad_input(six):
@@ -131,3 +250,77 @@ def test_hardware_cell_refuses_a_set_outside_the_limits(six, tmp_path):
         assert "set " not in log.read_text()
     finally:
         cell.close()
+
+
+def test_collision_explorer_opens_where_the_printed_tests_fail():
+    from cylplan import collision, obstacles as obs
+
+    explorer = W.CollisionExplorer()
+    k = explorer.case
+    assert k.ee_hit and not k.pc_printed_inside          # the motion hits; eq. (16)'s P_C test misses it
+    assert k.arm_exact and not k.arm_printed             # the arm hits at z_h + a3; eq. (20) at z_h misses it
+    row = k.row[None, :]
+    # The exact entry lies on the grown cylinder, and the motion is outside it before the entry.
+    before = k.p_h + np.linspace(0, k.entry_t, 200, endpoint=False)[:, None] * (k.p_g - k.p_h)
+    assert not obs.contains(row, before, k.ee_margin).any()
+    assert obs.contains(row, k.entry + 1e-6 * (k.p_g - k.p_h), k.ee_margin)[0]
+    lifted = k.q + [0.0, k.escape[0], 0.0, 0.0]          # the q2 escape clears the arm within q2's limits
+    assert not collision.body_hits(explorer.arm, lifted, row, 10.0, 10.0, 5.0).any()
+    assert explorer.arm.q2_limits[0] <= lifted[1] <= explorer.arm.q2_limits[1]
+    assert "disagrees with the exact" in explorer.readout.value
+    assert explorer.image.value[:4] == b"\x89PNG"
+    paths = scene_paths(explorer.viewer)
+    assert {"/cylplan/markers/entry", "/cylplan/markers/pc_printed", "/cylplan/escape", "/cylplan/grown"} <= set(paths)
+
+
+def test_collision_explorer_verdicts_follow_the_obstacle():
+    explorer = W.CollisionExplorer()
+    explorer.controls["x_o"].value, explorer.controls["y_o"].value = -150.0, -450.0  # far from the motion and arm
+    k = explorer.case
+    assert not k.ee_hit and not k.arm_exact and k.escape is None
+    assert "/cylplan/markers/entry" not in scene_paths(explorer.viewer)
+    explorer.controls["h_o"].value = 100.0   # a short post under the arm: clear again
+    assert not explorer.case.arm_exact
+
+
+def test_virtual_goal_explorer_shows_the_search_and_a_proper_virtual_goal():
+    from cylplan import virtual_goal as vg
+
+    scene = cylplan.Scene.example("paper-virtual-goal")
+    explorer = W.VirtualGoalExplorer(scene)
+    k = explorer.case
+    assert k.leaves_exact and k.core_interval is not None and k.v_g is not None
+    margins = (10.0, 10.0, 5.0)
+    assert vg.is_proper(scene.arm, scene.obstacle_array, k.p_h, k.p_g, k.v_g, margins)
+    assert len(k.search_lines) > len(k.printed_search_lines) == 1
+    explorer.controls["n_d"].value = 0.7
+    k = explorer.case
+    on_segment = k.p_h + 0.7 * (k.p_g - k.p_h)
+    np.testing.assert_allclose(k.moved_corrected, on_segment)
+    np.testing.assert_allclose(np.cross(k.moved_printed, k.midpoint), 0.0, atol=1e-6)  # on the ray from the base
+
+
+def test_virtual_goal_explorer_reports_when_the_samples_miss_the_core():
+    """A goal whose line grazes the core between the paper's 0.1 samples: the verdicts disagree, and the page says so."""
+    scene = cylplan.Scene.example("paper-virtual-goal")
+    arm = scene.arm
+    found = None
+    for x in np.arange(-170.0, -100.0, 0.5):
+        for y in (-420.0, -400.0, -380.0, -350.0):
+            goal = np.array([x, y, scene.goal[2]])
+            if not arm.in_workspace(goal):
+                continue
+            try:
+                scene.replace(goal=tuple(goal))
+            except cylplan.SceneError:
+                continue
+            case = W.goals.goal_case(scene, goal)
+            if case.leaves_exact and not case.leaves_printed:
+                found = goal
+                break
+        if found is not None:
+            break
+    assert found is not None
+    explorer = W.VirtualGoalExplorer(scene, goal=found)
+    assert explorer.case.leaves_exact and not explorer.case.leaves_printed
+    assert "DISAGREE" in explorer.readout.value

@@ -1,1 +1,5 @@
-"""Seeing it: matplotlib figures (and, later, meshcat scenes). Nothing below cylplan.viz imports it."""
+"""Seeing it: meshcat scenes and matplotlib figures. Nothing below cylplan.viz imports it."""
+
+from . import figures
+
+figures.register_display()

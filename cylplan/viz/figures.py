@@ -1,7 +1,12 @@
 """matplotlib figures: the workspace (Fig. 2), the top view, heights, vectors and joints along a path.
 
 Library code never picks a backend: figures are made as ``matplotlib.figure.Figure``
-objects (no pyplot), which notebooks display and ``savefig`` writes anywhere.
+objects (no pyplot). Such a figure has no picture of its own in a notebook
+unless the inline backend happens to be active, so ``register_display`` (run
+when ``cylplan.viz`` is imported inside IPython) gives ``Figure`` and ``Axes``
+of pyplot-free figures a PNG and an SVG representation: they show wherever the
+notebook is opened (JupyterLab, Notebook 7, nbconvert HTML). For handouts,
+``save(fig, "fig2.svg")`` (or ``.png``, ``.pdf``) writes any of them.
 Every function takes an ``ax`` to draw into, or makes its own figure.
 """
 
@@ -11,6 +16,53 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..units import to_degrees
+
+
+def _png(fig) -> bytes | None:
+    from io import BytesIO
+
+    if getattr(fig.canvas, "manager", None) is not None:
+        return None  # a pyplot figure: its backend shows it (and a second copy would follow)
+    buffer = BytesIO()
+    fig.savefig(buffer, format="png", dpi=96, bbox_inches="tight")
+    return buffer.getvalue()
+
+
+def register_display(shell=None) -> bool:
+    """Give pyplot-free figures (and their axes) a PNG representation in IPython; True if registered.
+
+    PNG is what every front end shows and nbconvert's HTML embeds; SVG is not
+    registered (JupyterLab would prefer it, and an SVG of Fig. 2's 20 000-point
+    scatter is megabytes): ``save`` writes SVG for handouts.
+    """
+    if shell is None:
+        try:
+            from IPython import get_ipython
+        except ImportError:
+            return False
+        shell = get_ipython()
+    if shell is None or not hasattr(shell, "display_formatter"):
+        return False
+    from matplotlib.axes import Axes
+
+    formatters = shell.display_formatter.formatters
+    formatters["image/png"].for_type(Figure, _png)
+    formatters["image/png"].for_type(Axes, lambda ax: _png(ax.figure))
+    return True
+
+
+def save(fig, path, dpi: int = 150):
+    """Write a figure (or the figure of an ``Axes``) for a handout: the suffix picks SVG, PNG or PDF."""
+    import pathlib
+
+    fig = getattr(fig, "figure", fig)
+    path = pathlib.Path(path)
+    if path.suffix.lower() not in (".svg", ".png", ".pdf"):
+        from ..errors import ParameterError
+
+        raise ParameterError("path", path.name, "must end in .svg, .png or .pdf")
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    return path
 
 
 def _axes(ax, projection=None, size=(6, 6)):

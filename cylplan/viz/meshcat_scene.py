@@ -387,15 +387,16 @@ def arm_plane_normal(arm, q) -> np.ndarray:
     return np.array([-along[1], along[0], 0.0])
 
 
-def camera_for(scene, q, aspect: float = ASPECT, elevation_deg: float = ELEVATION_DEG):
+def camera_for(scene, q, aspect: float = ASPECT, elevation_deg: float = ELEVATION_DEG, points=None):
     """(position, target) in world metres: the whole scene in view, looking across the arm's plane at q.
 
     The camera looks along the normal of the arm's vertical plane, from the
     side away from most obstacles (so they do not stand between it and the
     arm), ``elevation_deg`` above the horizontal, and backs off until every
-    one of ``scene_points`` fits the field of view.
+    one of ``scene_points`` (or of ``points``, mm) fits the field of view.
     """
-    box = scene_box(scene)
+    points = scene_points(scene) if points is None else np.asarray(points, dtype=float).reshape(-1, 3)
+    box = np.array([points.min(axis=0), points.max(axis=0)])
     target = box.mean(axis=0)
     normal = arm_plane_normal(scene.arm, q)
     obstacles = np.array([[c.x, c.y] for c in scene.obstacles]).reshape(-1, 2)
@@ -407,13 +408,13 @@ def camera_for(scene, q, aspect: float = ASPECT, elevation_deg: float = ELEVATIO
     right = np.cross([0.0, 0.0, 1.0], back)
     right /= np.linalg.norm(right)
     up = np.cross(back, right)
-    corners = scene_points(scene) - target
+    corners = points - target
     tan_v = np.tan(np.radians(VERTICAL_FOV_DEG) / 2)
     tan_h = tan_v * aspect
     # Distance at which each corner just fits: |x| <= tan_h (d - depth), |y| <= tan_v (d - depth).
     depth = corners @ back
     need = np.maximum(np.abs(corners @ right) / tan_h, np.abs(corners @ up) / tan_v) + depth
-    distance = 1.04 * float(need.max())
+    distance = 1.1 * float(need.max())
     return _m(target + distance * back), _m(target)
 
 

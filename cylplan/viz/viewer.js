@@ -71,6 +71,7 @@ async function render({ model, el }) {
 
   const MeshCat = await loadMeshCat(model);
   const viewer = new MeshCat.Viewer(pane);
+  frame.cylplanViewer = viewer; // for the browser tests
   const setSize = viewer.set_3d_pane_size.bind(viewer);
   // meshcat sizes itself from the window; size it from the pane instead.
   viewer.set_3d_pane_size = (w, h) => setSize(w ?? pane.clientWidth, h ?? pane.clientHeight);
@@ -113,8 +114,9 @@ async function render({ model, el }) {
     if (!alive) return;
     const w = pane.clientWidth, h = pane.clientHeight;
     for (const { span, position } of labelItems) {
+      // meshcat's scene root turns its z-up world into three.js's y-up one: apply it, then project.
       const p = viewer.camera.position.clone().set(position[0], position[1], position[2]);
-      p.project(viewer.camera);
+      p.applyMatrix4(viewer.scene.matrixWorld).project(viewer.camera);
       const visible = p.z < 1 && Math.abs(p.x) < 1.1 && Math.abs(p.y) < 1.1;
       span.style.display = visible ? "block" : "none";
       span.style.left = `${((p.x + 1) / 2) * w}px`;

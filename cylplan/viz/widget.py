@@ -61,20 +61,23 @@ class Viewer(anywidget.AnyWidget):
         self._send_packed(self.state.apply_all(commands))
 
     # ------------------------------------------------------------- the API
-    def show_scene(self, scene, plan=None, q=None, workspace: bool = True, reframe: bool | None = None) -> None:
+    def show_scene(self, scene, plan=None, q=None, workspace: bool = True, reframe: bool | None = None,
+                   elevation_deg: float = ms.ELEVATION_DEG, focus=None) -> None:
         """Draw a scene (and a plan's path and markers) from nothing.
 
-        The camera is framed on the scene the first time (or when ``reframe``);
-        a redraw of the same viewer keeps the view the user has turned to.
+        The camera is framed on the scene (or on the ``focus`` points, mm) the
+        first time, or when ``reframe``; a redraw of the same viewer keeps the
+        view the user has turned to.
         """
         reframe = self.scene is None if reframe is None else reframe
         self.scene = scene
         if reframe:
             if q is None:
                 q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(scene.arm.ik(scene.start), 0.0)
-            _, target = ms.camera_for(scene, q)
+            position, target = ms.camera_for(scene, q, elevation_deg=elevation_deg, points=focus)
             self.camera_target = ms.camera_target_local(target)
-        self.apply([ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=reframe))
+        commands = [ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=False)
+        self.apply(commands + (ms.camera_commands(position) if reframe else []))
         self.labels = ms.obstacle_labels(scene)
         keys = ["obstacle", "start", "goal"] + (["path"] if plan is not None and len(plan.points) > 1 else [])
         keys += ["virtual_goal"] if plan is not None and len(plan.virtual_goals) else []

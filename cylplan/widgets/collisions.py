@@ -1,0 +1,327 @@
+"""The collision explorer of notebook 04 (§4, eq. 13–23): every test, printed against exact, on one obstacle.
+
+``collision_case`` runs the tests; ``CollisionExplorer`` draws them in 3-D and
+in a top view and an arm-plane side view, and says each verdict.
+"""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass, field
+
+import ipywidgets as widgets
+import numpy as np
+
+from .. import collision
+from .. import obstacles as obs
+from ..arm import Arm
+from ..errors import CylplanError
+from ..obstacles import Cylinder
+from ..planner import PlannerParams
+from ..viz import meshcat_scene as ms
+from ..viz.widget import Viewer
+from .common import describe, mm, png, readout, slider, table, vector_toggle
+
+
+@dataclass
+class CollisionCase:
+    """Every test of §4 for the motion P_h→P_g and the arm at P_h, against one cylinder ``row``."""
+
+    p_h: np.ndarray
+    p_g: np.ndarray
+    row: np.ndarray                #: (4,) x, y, R, H
+    q: np.ndarray                  #: the arm's joints at P_h
+    ee_margin: float               #: F_ee
+    arm_margins: tuple             #: (F, F_z)
+    gamma_h: float                 #: rad
+    entry_t: float                 #: exact entry parameter on P_h→P_g into the grown cylinder (inf: misses)
+    entry: np.ndarray              #: P_o, the exact entry point
+    normal: np.ndarray             #: outward normal there
+    p_ro: np.ndarray               #: the obstacle's reference point (x, y, 0)
+    pc_printed: np.ndarray         #: eq. (16) as printed
+    pc_corrected: np.ndarray       #: eq. (16) corrected: the foot on the segment
+    pc_printed_inside: bool
+    pc_corrected_inside: bool
+    cone_printed: bool             #: eq. (22) as printed keeps the obstacle
+    cone_corrected: bool
+    arm_exact: bool                #: the whole body at its real height meets the grown obstacle
+    arm_printed: bool              #: eq. (18)–(20) as printed (z_h)
+    arm_real_height: bool          #: eq. (18)–(20) with z_rh = z_h + a3 (still the infinite line, item 20)
+    escape: tuple | None           #: (Δq2 mm, i) that clears the body, or None
+    body: tuple = field(default=())  #: (P_o2, P_rh, P_h)
+
+    @property
+    def ee_hit(self) -> bool:
+        return bool(np.isfinite(self.entry_t))
+
+
+def collision_case(arm: Arm, p_h, p_g, row, params: PlannerParams | None = None, seed: int = 0) -> CollisionCase:
+    """Run the end-effector tests (eq. 15–17, 22), the arm tests (eq. 18–20) and the q2 escape (eq. 21)."""
+    params = params or PlannerParams()
+    p_h, p_g = np.asarray(p_h, dtype=float), np.asarray(p_g, dtype=float)
+    rows = np.asarray(row, dtype=float).reshape(1, 4)
+    f_ee, f, f_z = params.ee_margin, params.arm_margin, params.arm_margin_z
+    q = np.append(arm.ik(p_h), 0.0)
+    t, p_o, normal = collision.segment_entry(p_h, p_g, rows, margin=f_ee)
+    p_ro = np.array([rows[0, 0], rows[0, 1], 0.0])
+    printed = collision.foot_point_paper(p_h, p_g, p_ro)["P_C"]
+    corrected = collision.foot_point(p_h, p_g, p_ro)
+    hit = bool(collision.body_hits(arm, q, rows, f, f_z, f_ee)[0])
+    escape = collision.q2_escape(arm, q, q, rows, params.q2_step, np.random.default_rng(seed), (f, f_z, f_ee)) \
+        if hit else None
+    return CollisionCase(
+        p_h=p_h, p_g=p_g, row=rows[0], q=q, ee_margin=f_ee, arm_margins=(f, f_z), gamma_h=params.cone_half_angle,
+        entry_t=float(t[0]), entry=p_o[0], normal=normal[0], p_ro=p_ro,
+        pc_printed=printed, pc_corrected=corrected,
+        pc_printed_inside=bool(obs.contains(rows, printed, f_ee)[0]),
+        pc_corrected_inside=bool(obs.contains(rows, corrected, f_ee)[0]),
+        cone_printed=bool(collision.ee_cone_select_paper(p_h, p_g, rows, params.cone_half_angle)[0]),
+        cone_corrected=bool(collision.ee_cone_select(p_h, p_g, rows, params.cone_half_angle, f_ee)[0]),
+        arm_exact=hit,
+        arm_printed=collision.arm_distance_paper(arm, q, rows[0], f, as_printed=True)["collides"],
+        arm_real_height=collision.arm_distance_paper(arm, q, rows[0], f, as_printed=False)["collides"],
+        escape=escape, body=tuple(arm.body(q)),
+    )
+
+
+@dataclass
+class _Layout:
+    """What the viewer's framing needs of a scene; the explorer's arm may stand inside the obstacle on purpose."""
+
+    arm: Arm
+    obstacles: list
+    start: np.ndarray
+    goal: np.ndarray
+
+
+def _verdict(hit: bool) -> str:
+    return "HIT" if hit else "clear"
+
+
+class CollisionExplorer(widgets.VBox):
+    """Move the motion P_h→P_g and one cylinder; see every test of §4 in 3-D and in two plane views.
+
+    3-D: the obstacle and (translucent) the obstacle grown by F_ee; the motion
+    P_h→P_g; the exact entry point with its outward normal; the printed P_C
+    (off the line) and the corrected one (on it); the arm at P_h, with the
+    height eq. (20) looks at (z_h, magenta) under the arm's real height
+    z_h + a3; and, when the arm hits, the q2 escape (green). The images below
+    draw the top view with both cones and the arm's vertical plane.
+    """
+
+    def __init__(self, p_h=(-526.0, 218.0, 434.0), goal=(-232.0, 178.0, 476.0),
+                 obstacle=(-336.0, 134.0, 54.0, 535.0), arm: Arm | None = None,
+                 params: PlannerParams | None = None, height: int = 460):
+        self.arm = arm or Arm()
+        self.params = params or PlannerParams()
+        b = self.arm.workspace_bounds()
+        r = b.r_outer
+        self.controls = {
+            "x_h": slider("P_h x (mm)", p_h[0], -r, r, 1.0), "y_h": slider("P_h y (mm)", p_h[1], -r, r, 1.0),
+            "z_h": slider("P_h z (mm)", p_h[2], b.z_min, b.z_max, 1.0),
+            "x_g": slider("P_g x (mm)", goal[0], -r, r, 1.0), "y_g": slider("P_g y (mm)", goal[1], -r, r, 1.0),
+            "z_g": slider("P_g z (mm)", goal[2], b.z_min, b.z_max, 1.0),
+            "x_o": slider("obstacle x (mm)", obstacle[0], -r, r, 1.0),
+            "y_o": slider("obstacle y (mm)", obstacle[1], -r, r, 1.0),
+            "r_o": slider("radius R (mm)", obstacle[2], 5, 150, 1.0),
+            "h_o": slider("height H (mm)", obstacle[3], 20, b.z_max + 100, 1.0),
+            "gamma": slider("γ_h (deg)", np.degrees(self.params.cone_half_angle), 5, 90, 1.0, fmt=".0f"),
+        }
+        self.show_vectors = vector_toggle()
+        self.viewer = Viewer(height=height)
+        self.image = widgets.Image(format="png", layout=widgets.Layout(width="100%", max_width="1000px"))
+        self.readout = readout()
+        self.case: CollisionCase | None = None
+        self.error = ""
+        for c in self.controls.values():
+            c.observe(self._changed, "value")
+        self.show_vectors.observe(lambda change: self.viewer.show_vectors(change["new"]), "value")
+        sliders = list(self.controls.values())
+        super().__init__([self.viewer, self.show_vectors,
+                          widgets.HBox([widgets.VBox(sliders[:6], layout=widgets.Layout(width="50%")),
+                                        widgets.VBox(sliders[6:], layout=widgets.Layout(width="50%"))]),
+                          self.readout, self.image])
+        self._changed()
+
+    # ---------------------------------------------------------------- inputs
+    def inputs(self):
+        c = {k: s.value for k, s in self.controls.items()}
+        return (np.array([c["x_h"], c["y_h"], c["z_h"]]), np.array([c["x_g"], c["y_g"], c["z_g"]]),
+                np.array([c["x_o"], c["y_o"], c["r_o"], c["h_o"]]))
+
+    def _changed(self, _change=None) -> None:
+        p_h, p_g, row = self.inputs()
+        params = PlannerParams(**{**self.params.__dict__, "cone_half_angle": float(np.radians(self.controls["gamma"].value))})
+        try:
+            self.case = collision_case(self.arm, p_h, p_g, row, params)
+        except CylplanError as error:
+            self.error = describe(error)
+            self.readout.value = f"<b>not a valid pose:</b> {html.escape(self.error)}"
+            return
+        self.error = ""
+        self._draw(self.case)
+        self.readout.value = self.verdicts_html()
+        self.image.value = png(self.figure())
+
+    # ---------------------------------------------------------------- readout
+    def verdicts(self) -> list[tuple[str, str]]:
+        k = self.case
+        entry = f"HIT at t = {k.entry_t:.3f}, P_o = {mm(k.entry)}, normal {np.round(k.normal, 2).tolist()}" \
+            if k.ee_hit else "clear"
+        escape = "-" if not k.arm_exact else (f"lift q2 by {k.escape[0]:+.0f} mm (i = {k.escape[1]})" if k.escape
+                                              else "no height within q2's limits clears it")
+        return [
+            ("end effector, exact segment test (F_ee grown)", entry),
+            ("end effector, printed P_C ∈ Ō test (eq. 16)", f"{_verdict(k.pc_printed_inside)}: P_C = {mm(k.pc_printed)}"),
+            ("end effector, corrected P_C, still P_C-only", f"{_verdict(k.pc_corrected_inside)}: P_C = {mm(k.pc_corrected)}"),
+            (f"cone γ_h = {np.degrees(k.gamma_h):.0f} deg: printed (eq. 22)",
+             "keeps the obstacle" if k.cone_printed else "drops the obstacle"),
+            ("cone: corrected (angular radius)", "keeps the obstacle" if k.cone_corrected else "drops the obstacle"),
+            ("arm at P_h, exact body test at z_h + a3", _verdict(k.arm_exact)),
+            ("arm at P_h, printed eq. (20) at z_h", _verdict(k.arm_printed)),
+            ("arm at P_h, eq. (20) at z_h + a3 (infinite line)", _verdict(k.arm_real_height)),
+            ("q2 escape (eq. 21, corrected)", escape),
+        ]
+
+    def verdicts_html(self) -> str:
+        k = self.case
+        wrong = []
+        if k.pc_printed_inside != k.ee_hit:
+            wrong.append("the printed P_C test disagrees with the exact test")
+        if k.ee_hit and not k.cone_printed:
+            wrong.append("the printed cone drops an obstacle the motion hits")
+        if k.arm_printed != k.arm_exact:
+            wrong.append("the printed arm test disagrees with the exact one")
+        note = ("<p><b>Printed against exact:</b> " + html.escape("; ".join(wrong)) + ".</p>") if wrong else \
+            "<p>Here the printed tests agree with the exact ones. Move the obstacle to find where they do not.</p>"
+        return table(self.verdicts()) + note
+
+    # ---------------------------------------------------------------- drawing
+    def _draw(self, k: CollisionCase) -> None:
+        x, y, radius, height = (float(v) for v in k.row)
+        layout = _Layout(self.arm, [Cylinder(x, y, radius, height)], k.p_h, k.p_g)
+        f = k.ee_margin
+        grown = ms.ROOT + "/grown"
+        commands = [ms.clear_command()] + ms.background_commands()
+        commands += ms.floor_commands(self.arm.workspace_bounds().r_outer + 60.0)
+        if self.viewer.scene is None:  # frame the motion, the arm and the obstacle, not all of W
+            focus = np.array([k.p_h, k.p_g, *k.body, [x - radius, y - radius, 0.0], [x + radius, y + radius, height],
+                              [0.0, 0.0, 0.0]])
+            focus = np.concatenate([focus - 60.0, focus + 60.0])
+            position, target = ms.camera_for(layout, k.q, elevation_deg=25.0, points=focus)
+            commands += ms.camera_commands(position)
+            self.viewer.camera_target = ms.camera_target_local(target)
+        commands += ms.obstacle_commands(layout)
+        commands += [ms.SetObject(ms.g.Cylinder(float(ms.mm_to_m(height + f)), float(ms.mm_to_m(radius + f))),
+                                  ms.g.MeshLambertMaterial(color=ms.COLOURS["obstacle"], opacity=0.22), ms._path(grown)),
+                     ms.SetTransform(ms.obstacle_transform(x, y, height + f), ms._path(grown))]
+        commands += ms.marker_commands(layout)
+        commands += ms.arm_commands(self.arm) + ms.arm_pose_commands(self.arm, k.q)
+        commands += ms.segment_commands("motion", k.p_h, k.p_g, ms.COLOURS["path"], 3.5, on_top=True)
+        commands += ms.point_marker_commands("pc_printed", k.pc_printed, ms.COLOURS["contact"], 11.0)
+        commands += ms.point_marker_commands("pc_corrected", k.pc_corrected, 0xffffff, 9.0)
+        commands += ms.point_marker_commands("p_ro", k.p_ro, 0x333333, 9.0)
+        p_o2, p_rh, _ = k.body
+        printed_bar = np.array([[p_o2[0], p_o2[1], k.p_h[2]], [p_rh[0], p_rh[1], k.p_h[2]]])
+        commands += ms.segment_commands("printed_arm_height", *printed_bar, ms.COLOURS["contact"], 5.0, on_top=True)
+        labels = [{"text": "0", "position": [float(v) for v in ms.mm_to_m([x, y, height + 30.0])], "colour": "#d62728"},
+                  {"text": "printed P_C", "position": [float(v) for v in ms.mm_to_m(k.pc_printed + [0, 0, 20])],
+                   "colour": "#c000c0"},
+                  {"text": "eq. (20) looks at z_h", "position": [float(v) for v in ms.mm_to_m(printed_bar[0] * 0.3 + printed_bar[1] * 0.7 - [0, 0, 15])],
+                   "colour": "#c000c0"}]
+        if k.ee_hit:
+            commands += ms.point_marker_commands("entry", k.entry, ms.COLOURS["exact"], 11.0)
+            labels.append({"text": "exact entry P_o", "position": [float(v) for v in ms.mm_to_m(k.entry + [0, 0, 25])],
+                           "colour": "#007070"})
+        else:
+            commands.append(ms.Delete(ms._path(ms.ROOT, "markers", "entry")))
+        vectors = [ms.Delete(ms._path(ms.ROOT, "vectors"))]
+        if k.ee_hit:
+            vectors += ms.arrow_commands("normal", k.entry, k.normal, ms.COLOURS["exact"], 110.0, shaft_radius_mm=5.0)
+        if k.escape:
+            lift = np.array([0.0, 0.0, k.escape[0]])
+            commands += ms.segment_commands("escape", p_o2 + lift, p_rh + lift, ms.COLOURS["start"], 9.0)
+            labels.append({"text": f"q2 escape {k.escape[0]:+.0f} mm", "position": [float(v) for v in ms.mm_to_m(
+                p_rh + lift + [0, 0, 25])], "colour": "#1a7f1a"})
+        commands += vectors + [ms.vectors_visible_command(self.show_vectors.value)]
+        self.viewer.scene = layout
+        self.viewer.apply(commands)
+        self.viewer.labels = labels
+        self.viewer.legend = [["obstacle, and grown by F_ee", "#d62728"], ["motion P_h→P_g", "#111111"],
+                              ["exact entry and normal", ms.css(ms.COLOURS["exact"])],
+                              ["printed P_C, printed arm height", ms.css(ms.COLOURS["contact"])],
+                              ["corrected P_C (on the line)", "#ffffff"], ["q2 escape", ms.css(ms.COLOURS["start"])]]
+
+    def figure(self):
+        """Top view (the cones) and the arm's vertical plane (the heights), as a matplotlib ``Figure``."""
+        from matplotlib.figure import Figure
+        from matplotlib.patches import Circle, Rectangle
+
+        k = self.case
+        x, y, radius, height = (float(v) for v in k.row)
+        fig = Figure(figsize=(11, 4.6), layout="constrained")
+        top, side = fig.subplots(1, 2)
+        top.add_patch(Circle((x, y), radius, color="tab:red", alpha=0.5))
+        top.add_patch(Circle((x, y), radius + k.ee_margin, fill=False, ls="--", color="tab:red"))
+        top.plot(*np.column_stack([k.p_h, k.p_g])[:2], "k-", lw=2, label="motion P_h→P_g")
+        top.plot(*k.p_h[:2], "o", color="tab:green", label="P_h")
+        top.plot(*k.p_g[:2], "o", color="tab:blue", label="P_g")
+        direction = (k.p_g - k.p_h)[:2]
+        heading = np.arctan2(direction[1], direction[0])
+        reach = 1.1 * float(np.linalg.norm(direction))
+        for sign in (-1, 1):
+            a = heading + sign * k.gamma_h
+            top.plot([k.p_h[0], k.p_h[0] + reach * np.cos(a)], [k.p_h[1], k.p_h[1] + reach * np.sin(a)],
+                     color="m", lw=1, ls=":", label="cone ±γ_h" if sign > 0 else None)
+        top.plot([k.p_h[0], k.p_ro[0]], [k.p_h[1], k.p_ro[1]], color="m", lw=1.2,
+                 label="printed: 3-D angle to P_ro (z = 0) " + ("≤" if k.cone_printed else ">") + " γ_h")
+        to_axis = np.array([x, y]) - k.p_h[:2]
+        d = float(np.linalg.norm(to_axis))
+        if d > radius + k.ee_margin:
+            half = np.arcsin((radius + k.ee_margin) / d)
+            base = np.arctan2(to_axis[1], to_axis[0])
+            for sign in (-1, 1):
+                a = base + sign * half
+                length = np.sqrt(d * d - (radius + k.ee_margin) ** 2)
+                top.plot([k.p_h[0], k.p_h[0] + length * np.cos(a)], [k.p_h[1], k.p_h[1] + length * np.sin(a)],
+                         color="tab:cyan", lw=1.2, label="corrected: angular radius" if sign > 0 else None)
+        top.plot(*k.pc_printed[:2], "X", color="m", ms=9, label="printed P_C")
+        top.plot(*k.pc_corrected[:2], "o", mfc="white", mec="k", label="corrected P_C")
+        if k.ee_hit:
+            top.plot(*k.entry[:2], "o", color="tab:cyan", ms=8, label="exact entry P_o")
+            top.annotate("", xy=k.entry[:2] + 60 * k.normal[:2], xytext=k.entry[:2],
+                         arrowprops={"arrowstyle": "->", "color": "tab:cyan", "lw": 2})
+        top.set_aspect("equal", adjustable="datalim")
+        top.set_title("top view: the end effector's motion and the cones", fontsize=10)
+        top.set_xlabel("x (mm)")
+        top.set_ylabel("y (mm)")
+        top.legend(fontsize=7, loc="best")
+        # The arm's vertical plane: s along the arm from the column's axis, z up.
+        p_o2, p_rh, p_h = k.body
+        along = (p_rh - p_o2)[:2] / max(float(np.linalg.norm((p_rh - p_o2)[:2])), 1e-9)
+        across = np.array([-along[1], along[0]])
+        s = lambda p: float(np.dot(np.asarray(p)[:2], along))  # noqa: E731
+        offset = float(np.dot(np.array([x, y]) - p_o2[:2], across))
+        reach = radius + k.arm_margins[0]
+        if abs(offset) < reach:
+            chord = np.sqrt(reach ** 2 - offset ** 2)
+            side.add_patch(Rectangle((s([x, y]) - chord, 0), 2 * chord, height + k.arm_margins[1], color="tab:red",
+                                     alpha=0.45, label="obstacle (grown by F) where the arm's plane cuts it"))
+        else:
+            side.text(0.02, 0.02, f"the obstacle is {abs(offset) - radius:.0f} mm beside the arm's plane",
+                      transform=side.transAxes, fontsize=8)
+        side.plot([s(p_o2), s(p_rh)], [p_rh[2], p_rh[2]], color="tab:orange", lw=5, label="arm at z_h + a3")
+        side.plot([s(p_rh), s(p_h)], [p_rh[2], p_h[2]], color="tab:olive", lw=3, label="gripper drop")
+        side.plot([s(p_o2), s(p_rh)], [p_h[2], p_h[2]], color="m", lw=2, ls="--", label="printed eq. (20): z_h")
+        if k.escape:
+            lift = k.escape[0]
+            side.plot([s(p_o2), s(p_rh)], [p_rh[2] + lift, p_rh[2] + lift], color="tab:green", lw=3, ls="-.",
+                      label=f"after the q2 escape ({lift:+.0f} mm)")
+        side.axvline(0, color="0.4", lw=4, label="column")
+        side.set_xlim(-40, max(s(p_rh), s([x, y]) + radius) + 60)
+        side.set_ylim(0, max(p_rh[2], height) + 120 + (k.escape[0] if k.escape else 0))
+        side.set_title("the arm's vertical plane: real height against the printed one", fontsize=10)
+        side.set_xlabel("along the arm (mm)")
+        side.set_ylabel("z (mm)")
+        side.legend(fontsize=7, loc="lower right")
+        return fig

@@ -1,0 +1,98 @@
+"""What every explorer shares: sliders that never move a value by themselves, readouts, rounded messages, figures.
+
+A slider's frontend snaps its value to ``min + k·step``. ``slider`` puts that
+grid through the starting value, so showing a widget never moves the scene;
+``regrid`` does the same when a slider is pointed at another value (another
+obstacle). Messages round every long number, so a student reads "-359.8 mm",
+not "-359.80000000000001".
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import re
+
+import ipywidgets as widgets
+import numpy as np
+
+from ..errors import CylplanError, FieldError
+
+LAYOUT = {"width": "95%"}
+
+
+def _grid(value: float, low: float, high: float, step: float) -> tuple[float, float]:
+    """(min, max) of a slider whose grid min + k·step passes through ``value`` and spans [low, high]."""
+    below = math.ceil(max(value - low, 0.0) / step - 1e-9)
+    above = math.ceil(max(high - value, 0.0) / step - 1e-9)
+    return value - below * step, value + above * step
+
+
+def slider(description: str, value, low, high, step, fmt: str = ".1f") -> widgets.FloatSlider:
+    """A FloatSlider whose grid passes through ``value``: the frontend shows it without snapping it."""
+    value = float(value)
+    lo, hi = _grid(value, float(low), float(high), float(step))
+    return widgets.FloatSlider(value=value, min=lo, max=hi, step=step, description=description,
+                               readout_format=fmt, continuous_update=True, style={"description_width": "8em"},
+                               layout=widgets.Layout(**LAYOUT))
+
+
+def regrid(control: widgets.FloatSlider, value: float, low: float, high: float) -> None:
+    """Point a slider at another value, moving its grid so that the value is on it."""
+    lo, hi = _grid(float(value), float(low), float(high), float(control.step))
+    with control.hold_trait_notifications():
+        control.min = min(lo, control.min)  # widen first: setting min above the old value would clamp it
+        control.max = max(hi, control.max)
+        control.value = float(value)
+        control.min, control.max = lo, hi
+
+
+def readout() -> widgets.HTML:
+    return widgets.HTML(layout=widgets.Layout(width="100%"))
+
+
+def table(rows) -> str:
+    cells = "".join(f"<tr><td style='padding-right:1em;vertical-align:top'>{html.escape(str(k))}</td>"
+                    f"<td>{html.escape(str(v))}</td></tr>" for k, v in rows)
+    return f"<table>{cells}</table>"
+
+
+_LONG_NUMBER = re.compile(r"-?\d+\.\d{2,}(?:e[-+]?\d+)?")
+
+
+def rounded(text: str, digits: int = 1) -> str:
+    """Every number with two or more decimals in ``text`` rounded to ``digits``."""
+    return _LONG_NUMBER.sub(lambda m: f"{float(m.group()):.{digits}f}", text)
+
+
+def mm(value) -> str:
+    """A length or a point in mm, rounded for reading: '12.3 mm' or '(-359.8, 100.0, 300.0) mm'."""
+    values = np.atleast_1d(np.asarray(value, dtype=float))
+    if values.size == 1:
+        return f"{float(values[0]):.1f} mm"
+    return "(" + ", ".join(f"{v:.1f}" for v in values) + ") mm"
+
+
+def describe(error: CylplanError) -> str:
+    """A refusal in words with rounded numbers and units: what is wrong, where, and the value found."""
+    if isinstance(error, FieldError):
+        value = error.value
+        try:
+            shown = mm(value) if np.asarray(value, dtype=float).size in (1, 3) else rounded(str(value))
+        except (TypeError, ValueError):
+            shown = rounded(str(value))
+        return f"{error.field} {rounded(error.rule)} (got {shown})"
+    return rounded(str(error))
+
+
+def png(fig) -> bytes:
+    """A matplotlib figure as PNG bytes, for an ``ipywidgets.Image`` that redraws in place."""
+    from io import BytesIO
+
+    buffer = BytesIO()
+    fig.savefig(buffer, format="png", dpi=90)
+    return buffer.getvalue()
+
+
+def vector_toggle(value: bool = True) -> widgets.Checkbox:
+    return widgets.Checkbox(value=value, description="show vectors", indent=False)

@@ -1,0 +1,345 @@
+"""The explorers of notebooks 01, 02, 03 and 07: pose the arm, probe W, see the vectors, scrub a plan, edit a scene."""
+
+from __future__ import annotations
+
+import html
+import threading
+
+import ipywidgets as widgets
+import numpy as np
+
+from ..errors import CylplanError
+from ..obstacles import Cylinder
+from ..planner import PlannerParams, field_at, plan
+from ..units import to_degrees, to_radians
+from ..viz import meshcat_scene as ms
+from ..viz.widget import Viewer
+from .common import describe, mm, readout, regrid, slider, table, vector_toggle
+
+
+def _assemble(explorer, viewer, controls) -> None:
+    """Lay out viewer, controls and readout, and redraw whenever a control moves."""
+    explorer.viewer, explorer.readout = viewer, readout()
+    for control in controls:
+        control.observe(explorer._changed, "value")
+    widgets.VBox.__init__(explorer, [viewer, *controls, explorer.readout])
+    explorer._changed()
+
+
+class TeachPendant(widgets.VBox):
+    """Four joint sliders pose the arm in the viewer (§2-1): q1 and q4 in degrees, q2 and q3 in mm."""
+
+    def __init__(self, scene, q=None, height: int = 460):
+        self.scene = scene
+        arm = scene.arm
+        q = np.append(arm.ik(scene.start), 0.0) if q is None else np.asarray(q, dtype=float)
+        limits = arm.limits
+        self.sliders = {
+            "q1": slider("q1 (deg)", to_degrees(q[0]), *to_degrees(limits[0]), 0.5),
+            "q2": slider("q2 (mm)", q[1], *limits[1], 1.0),
+            "q3": slider("q3 (mm)", q[2], *limits[2], 1.0),
+            "q4": slider("q4 (deg)", to_degrees(q[3]), *to_degrees(limits[3]), 1.0),
+        }
+        _assemble(self, Viewer(scene, q=q, height=height), list(self.sliders.values()))
+
+    @property
+    def q(self) -> np.ndarray:
+        s = self.sliders
+        return np.array([float(to_radians(s["q1"].value)), s["q2"].value, s["q3"].value,
+                         float(to_radians(s["q4"].value))])
+
+    def _changed(self, _change=None) -> None:
+        q = self.q
+        self.viewer.pose(q)
+        p_h = self.scene.arm.fk(q)
+        p_o2, p_rh, _ = self.scene.arm.body(q)
+        self.readout.value = table([
+            ("P_h, end effector (eq. 5)", mm(p_h)),
+            ("P_o2, frame 2 origin (eq. 2)", mm(p_o2)),
+            ("P_rh, arm end", mm(p_rh)),
+        ])
+
+
+class WorkspaceProbe(widgets.VBox):
+    """Slide a point and see whether the arm reaches it, and which bound stops it if not (§2-2)."""
+
+    def __init__(self, scene, point=None, height: int = 460):
+        self.scene = scene
+        b = scene.arm.workspace_bounds()
+        point = scene.start if point is None else np.asarray(point, dtype=float)
+        self.sliders = {
+            "x": slider("x (mm)", point[0], -b.r_outer - 50, b.r_outer + 50, 1.0),
+            "y": slider("y (mm)", point[1], -b.r_outer - 50, b.r_outer + 50, 1.0),
+            "z": slider("z (mm)", point[2], b.z_min - 60, b.z_max + 60, 1.0),
+        }
+        _assemble(self, Viewer(scene, height=height), list(self.sliders.values()))
+
+    @property
+    def point(self) -> np.ndarray:
+        return np.array([s.value for s in self.sliders.values()])
+
+    def verdict(self) -> str:
+        try:
+            q = self.scene.arm.ik(self.point)
+        except CylplanError as error:
+            return f"unreachable: {describe(error)}"
+        return f"reachable: q1 = {float(to_degrees(q[0])):.2f} deg, q2 = {q[1]:.1f} mm, q3 = {q[2]:.1f} mm"
+
+    def _changed(self, _change=None) -> None:
+        text = self.verdict()
+        self.readout.value = f"<b>{html.escape(text)}</b>"
+        colour = ms.COLOURS["start"] if text.startswith("reachable") else ms.COLOURS["obstacle"]
+        self.viewer.apply(ms.point_marker_commands("probe", self.point, colour))
+        if text.startswith("reachable"):
+            self.viewer.pose(np.append(self.scene.arm.ik(self.point), 0.0))
+
+
+def turn_deg(record) -> float:
+    """How far the resultant turns away from the attract vector (degrees)."""
+    a = record.attract / np.linalg.norm(record.attract)
+    res = record.resultant / np.linalg.norm(record.resultant)
+    return float(np.degrees(np.arccos(np.clip(a @ res, -1, 1))))
+
+
+class VectorExplorer(widgets.VBox):
+    """Move the end effector, the goal and one obstacle; see attract, repel and resultant (eq. 6–12).
+
+    Both fields are computed at every move; the toggle chooses which one the
+    view draws. Vectors are drawn ``unit`` mm per unit of the attract vector
+    (see ``meshcat_scene.step_vector_commands``), over everything else.
+    """
+
+    def __init__(self, p_h=(-300.0, 300.0, 380.0), goal=(-380.0, -330.0, 420.0),
+                 obstacle=(-290.0, 40.0, 50.0, 500.0), rho: float = 300.0, height: int = 460):
+        self.controls = {
+            "x_h": slider("P_h x (mm)", p_h[0], -700, 100, 1.0), "y_h": slider("P_h y (mm)", p_h[1], -700, 700, 1.0),
+            "x_g": slider("P_g x (mm)", goal[0], -700, 100, 1.0), "y_g": slider("P_g y (mm)", goal[1], -700, 700, 1.0),
+            "x_o": slider("obstacle x (mm)", obstacle[0], -650, 50, 1.0),
+            "y_o": slider("obstacle y (mm)", obstacle[1], -650, 650, 1.0),
+            "r_o": slider("radius (mm)", obstacle[2], 10, 120, 1.0),
+            "rho": slider("ρ (mm)", rho, 10, 400, 5.0),
+            "unit": slider("mm per unit", 200.0, 120, 400, 10.0, fmt=".0f"),
+        }
+        self.z = (float(p_h[2]), float(goal[2]))
+        self.obstacle_height = float(obstacle[3])
+        self.mode = widgets.ToggleButtons(options=[("corrected", "corrected"), ("printed (paper)", "paper")],
+                                          value="corrected", description="field")
+        self.show_vectors = vector_toggle()
+        self.readout = readout()
+        self.viewer = Viewer(height=height)
+        self.error = ""
+        self.records: dict = {}
+        for c in self.controls.values():
+            c.observe(self._changed, "value")
+        self.mode.observe(self._changed, "value")
+        self.show_vectors.observe(lambda change: self.viewer.show_vectors(change["new"]), "value")
+        super().__init__([self.viewer, widgets.HBox([self.mode, self.show_vectors]), *self.controls.values(),
+                          self.readout])
+        self._changed()
+
+    def scene(self):
+        from ..scene import Scene
+
+        c = self.controls
+        return Scene(obstacles=[Cylinder(c["x_o"].value, c["y_o"].value, c["r_o"].value, self.obstacle_height)],
+                     start=(c["x_h"].value, c["y_h"].value, self.z[0]), goal=(c["x_g"].value, c["y_g"].value, self.z[1]),
+                     name="vector explorer")
+
+    def _changed(self, _change=None) -> None:
+        try:
+            scene = self.scene()
+        except CylplanError as error:
+            self.error = describe(error)
+            self.readout.value = f"<b>not a valid configuration:</b> {html.escape(self.error)}"
+            return
+        self.error = ""
+        rho = self.controls["rho"].value
+        self.records = {mode: field_at(scene, scene.start, params=PlannerParams(mode=mode, rho=rho))
+                        for mode in ("corrected", "paper")}
+        shown = self.records[self.mode.value]
+        if self.viewer.scene is None:  # the field is horizontal: frame P_h, P_g and the obstacle from high up
+            c = scene.obstacles[0]
+            reach = 1.6 * self.controls["unit"].value  # room for the arrows around P_h
+            focus = np.array([scene.start - reach, scene.start + reach, scene.goal,
+                              [c.x - c.radius, c.y - c.radius, 0.0], [c.x + c.radius, c.y + c.radius, c.height]])
+            self.viewer.show_scene(scene, workspace=False, reframe=True, elevation_deg=60.0, focus=focus)
+        else:
+            self.viewer.show_scene(scene, workspace=False, reframe=False)
+        self.viewer.show_step(shown, unit_mm=self.controls["unit"].value, visible=self.show_vectors.value)
+        rows = []
+        for mode, r in self.records.items():
+            name = "printed" if mode == "paper" else mode
+            unit = float(np.linalg.norm(r.attract))
+            repels = ", ".join(f"{np.linalg.norm(v) / unit:.2f}" for _, v in r.repels) or "none (D_a > ρ)"
+            rows.append((f"{name}: repel vectors, in units of the attract vector", repels))
+            rows.append((f"{name}: resultant turns away from P_h→P_g by", f"{turn_deg(r):.2f} deg"))
+            rows.append((f"{name}: step α (eq. 12)", f"{r.alpha:g} mm"))
+        self.readout.value = table(rows)
+
+    def turn_deg(self, mode: str) -> float:
+        return turn_deg(self.records[mode])
+
+
+class StepExplorer(widgets.VBox):
+    """Scrub through a plan's trace: the arm, the vectors and the events of each step (§6).
+
+    The slider counts steps as the planner does, from 1: slider k shows step k.
+    """
+
+    def __init__(self, scene, result, height: int = 460):
+        self.scene, self.plan = scene, result
+        first = result.trace[0].index if len(result.trace) else 0
+        last = result.trace[-1].index if len(result.trace) else 0
+        self.step = widgets.IntSlider(value=first, min=first, max=last, description="step",
+                                      layout=widgets.Layout(width="95%"))
+        self.play = widgets.Play(value=first, min=first, max=last, interval=60, description="play")
+        widgets.jslink((self.play, "value"), (self.step, "value"))
+        self.show_vectors = vector_toggle()
+        self.unit = slider("mm per unit", 150.0, 120, 400, 10.0, fmt=".0f")
+        self.viewer = Viewer(scene, result, height=height)
+        self.readout = readout()
+        self._rows = {r.index: k for k, r in enumerate(result.trace)} if len(result.trace) else {}
+        self.step.observe(self._changed, "value")
+        self.unit.observe(self._changed, "value")
+        self.show_vectors.observe(lambda change: self.viewer.show_vectors(change["new"]), "value")
+        super().__init__([self.viewer, widgets.HBox([self.play, self.step]),
+                          widgets.HBox([self.show_vectors, self.unit]), self.readout])
+        self._changed()
+
+    def record(self):
+        k = self._rows.get(self.step.value)
+        return None if k is None else self.plan.trace[k]
+
+    def _changed(self, _change=None) -> None:
+        r = self.record()
+        if r is None:
+            self.readout.value = "this plan has no steps"
+            return
+        q = np.append(self.scene.arm.ik(r.point), 0.0)
+        self.viewer.show_step(r, arm_joints=q, unit_mm=self.unit.value, visible=self.show_vectors.value)
+        self.readout.value = table([
+            ("step", f"{r.index} of {self.step.max}"), ("P_h", mm(r.point)), ("target", mm(r.target)),
+            ("obstacles in the cone (eq. 22)", ", ".join(map(str, r.selected)) or "none"),
+            ("repel vectors (obstacle: vector)", "; ".join(f"{i}: {np.round(v, 2).tolist()}" for i, v in r.repels)
+             or "none"),
+            ("α (eq. 12)", f"{r.alpha:g} mm"), ("events", "; ".join(r.events) or "-"),
+        ])
+
+
+class SceneEditor(widgets.VBox):
+    """Move an obstacle or the goal and the path is replanned and redrawn at once (§6).
+
+    The sliders open on the scene's exact values and move them only when the
+    user does. While a replan runs, further slider moves only record the
+    latest scene; the worker plans that one next, so a fast drag never queues
+    stale plans and the last position always wins. In a kernel the replans run
+    on a worker thread (``background=True``); ``settle()`` waits for them.
+    """
+
+    def __init__(self, scene, params: PlannerParams | None = None, seed: int = 0, height: int = 460,
+                 background: bool | None = None):
+        self.base = scene
+        self.params = params or PlannerParams()
+        self.seed = seed
+        self.background = _in_kernel() if background is None else background
+        self.obstacles = [Cylinder(c.x, c.y, c.radius, c.height, c.name) for c in scene.obstacles]
+        self.bounds = b = scene.arm.workspace_bounds()
+        self.which = widgets.Dropdown(options=list(range(len(self.obstacles))), value=0, description="obstacle")
+        first = self.obstacles[0]
+        self.x = slider("obstacle x (mm)", first.x, -b.r_outer, b.r_outer, 5.0)
+        self.y = slider("obstacle y (mm)", first.y, -b.r_outer, b.r_outer, 5.0)
+        self.goal = {k: slider(f"goal {k} (mm)", v, lo, hi, 5.0) for k, v, lo, hi in
+                     (("x", scene.goal[0], -b.r_outer, b.r_outer), ("y", scene.goal[1], -b.r_outer, b.r_outer),
+                      ("z", scene.goal[2], b.z_min, b.z_max))}
+        self.viewer = Viewer(height=height)
+        self.readout = readout()
+        self.result = None
+        self.scene = scene
+        self.replans = 0
+        self._syncing = False
+        self._pending = None
+        self._busy = False
+        self._lock = threading.Lock()
+        self._idle = threading.Event()
+        self._idle.set()
+        self.which.observe(self._pick, "value")
+        for s in (self.x, self.y, *self.goal.values()):
+            s.observe(self._changed, "value")
+        super().__init__([self.viewer, self.which, self.x, self.y, *self.goal.values(), self.readout])
+        self._replan(self._inputs())
+
+    def _pick(self, _change=None) -> None:
+        c = self.obstacles[self.which.value]
+        self._syncing = True
+        try:
+            regrid(self.x, c.x, -self.bounds.r_outer, self.bounds.r_outer)
+            regrid(self.y, c.y, -self.bounds.r_outer, self.bounds.r_outer)
+        finally:
+            self._syncing = False
+
+    def _changed(self, _change=None) -> None:
+        if self._syncing:
+            return
+        i = self.which.value
+        c = self.obstacles[i]
+        if (self.x.value, self.y.value) != (c.x, c.y):
+            self.obstacles[i] = Cylinder(self.x.value, self.y.value, c.radius, c.height, c.name)
+        self.request()
+
+    def _inputs(self):
+        return tuple(self.obstacles), tuple(s.value for s in self.goal.values())
+
+    def request(self) -> None:
+        """Ask for a replan of the current sliders; only the latest request waiting is kept."""
+        with self._lock:
+            self._pending = self._inputs()
+            if self._busy:
+                return
+            self._busy = True
+            self._idle.clear()
+        if self.background:
+            threading.Thread(target=self._drain, daemon=True).start()
+        else:
+            self._drain()
+
+    def _drain(self) -> None:
+        while True:
+            with self._lock:
+                job, self._pending = self._pending, None
+                if job is None:
+                    self._busy = False
+                    self._idle.set()
+                    return
+            self._replan(job)
+
+    def settle(self, timeout: float = 30.0) -> bool:
+        """Wait until no replan is running or waiting; True if so."""
+        return self._idle.wait(timeout)
+
+    def _plan(self, scene):
+        return plan(scene, params=self.params, seed=self.seed)
+
+    def _replan(self, job) -> None:
+        obstacles, goal = job
+        try:
+            scene = self.base.replace(obstacles=obstacles, goal=goal)
+        except CylplanError as error:
+            self.readout.value = f"<b>not a valid scene:</b> {html.escape(describe(error))}"
+            return
+        result = self._plan(scene)
+        self.replans += 1
+        self.scene, self.result = scene, result
+        self.viewer.show_scene(scene, result)
+        r = result
+        self.readout.value = table([("status", r.status.value), ("steps", r.steps), ("points", len(r.points)),
+                                    ("virtual goals", len(r.virtual_goals)), ("escapes", r.escapes),
+                                    ("path length", f"{r.length:.1f} mm"), ("message", r.message)])
+
+
+def _in_kernel() -> bool:
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    shell = get_ipython()
+    return shell is not None and hasattr(shell, "kernel")
