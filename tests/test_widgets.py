@@ -9,6 +9,7 @@ import umsgpack
 
 import cylplan
 from cylplan import widgets as W
+from cylplan.viz import goal_view
 from cylplan.viz import meshcat_scene as ms
 
 
@@ -314,7 +315,7 @@ def test_virtual_goal_explorer_reports_when_the_samples_miss_the_core():
                 scene.replace(goal=tuple(goal))
             except cylplan.SceneError:
                 continue
-            case = W.goals.goal_case(scene, goal)
+            case = goal_view.goal_case(scene, goal)
             if case.leaves_exact and not case.leaves_printed:
                 found = goal
                 break

@@ -84,6 +84,29 @@ class Viewer(anywidget.AnyWidget):
         self._legend_scene = ms.legend(*keys)
         self.legend = self._legend_scene + self._legend_vectors
 
+    def show_pipelines(self, scene, corrected, paper, first_collision: int | None) -> None:
+        """The corrected path (dark) and the paper pipeline's path (magenta) in one view.
+
+        The arm stands at the paper path's first colliding joint set, which a
+        sphere and a label mark, so the collision is seen, not only read.
+        """
+        q = paper.joints[first_collision] if first_collision is not None else None
+        self.show_scene(scene, corrected, q=q, reframe=True)
+        commands = ms.path_commands(paper.points, name="paper_path", colour=ms.COLOURS["contact"])
+        labels = ms.obstacle_labels(scene)
+        if first_collision is not None:
+            p = paper.points[first_collision]
+            commands += ms.point_marker_commands("first_collision", p, ms.COLOURS["contact"], 26.0)
+            labels.append({"text": f"paper: first collision, set {first_collision}",
+                           "position": [float(v) for v in ms.mm_to_m(np.asarray(p) + [0.0, 0.0, 45.0])],
+                           "colour": ms.css(ms.COLOURS["contact"])})
+        self.apply(commands)
+        self.labels = labels
+        self._legend_scene = ms.legend("obstacle", "start", "goal") + [
+            ["corrected path (reached, verified clean)", ms.css(ms.COLOURS["path"])],
+            ["paper's path; its first collision", ms.css(ms.COLOURS["contact"])]]
+        self.legend = self._legend_scene
+
     def pose(self, q) -> None:
         """Move the arm to joints q = [q1 rad, q2 mm, q3 mm(, q4 rad)]."""
         self.apply(ms.arm_pose_commands(self._scene().arm, q))

@@ -18,10 +18,9 @@
 # does not give them.
 
 # %%
-import matplotlib.pyplot as plt
-
 import cylplan
 from cylplan.viz.figures import top_view
+from cylplan.viz.widget import Viewer
 
 # %% [markdown]
 # ## 1. A scene
@@ -60,9 +59,7 @@ report = cylplan.verify(result, scene)
 print(report.summary())
 
 # %%
-fig, ax = plt.subplots(figsize=(6, 6))
-top_view(scene, result, ax=ax)
-plt.show()
+top_view(scene, result)
 
 # %% [markdown]
 # ## And the paper's own pipeline?
@@ -76,6 +73,16 @@ paper_report = cylplan.verify(paper, scene)
 print("paper mode status:", paper.status.value)
 print("collides:", paper_report.collision,
       "| first colliding set:", paper_report.first_collision)
+
+# %% [markdown]
+# Both paths in 3-D: the corrected one (dark) reaches the goal and is verified clean; the
+# paper's (magenta) runs into an obstacle, and the arm stands at its first colliding joint
+# set. Drag to turn the view; click it first to zoom with the wheel.
+
+# %%
+viewer = Viewer()
+viewer.show_pipelines(scene, result, paper, paper_report.first_collision)
+viewer
 
 # %% [markdown]
 # ## The series

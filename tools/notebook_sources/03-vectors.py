@@ -74,8 +74,16 @@ for mode in ("paper", "corrected"):
 # %% [markdown]
 # ## Explore
 # Move the end effector, the goal and the obstacle; switch between the printed and the
-# corrected field. Green: attract; red: repel; black: resultant. Raise ρ to make the printed
-# repel vector appear, and watch the readout: its resultant never turns.
+# corrected field. The arrows start at P_h and are drawn over everything, so no obstacle
+# hides them: **green** the attract vector, **magenta** each repel vector, **black** the
+# resultant R, **cyan** the step's direction R/|R| (its real length α is 2 or 12 mm). Every
+# vector is measured in units of the attract vector, drawn at the "mm per unit" you choose.
+#
+# In the opening pose both fields have a repel vector. The printed one points straight back
+# along the attract vector, so the resultant does not turn (0 deg in the readout); the
+# corrected one points along the obstacle's surface normal, and the step turns away from
+# the obstacle. Move P_h toward the obstacle: the printed repel vector *shrinks* (its length
+# is D_a), the corrected one grows without bound.
 
 # %%
-VectorExplorer(p_h=(-300, 300, 380), obstacle=(-340.0, 20.0, 50.0, 500.0))
+VectorExplorer()

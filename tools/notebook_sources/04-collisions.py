@@ -13,9 +13,26 @@ import numpy as np
 import cylplan
 from cylplan import collision
 from cylplan import obstacles as obs
+from cylplan.viz.collision_view import collision_case, collision_figure
+from cylplan.viz.errata import counts_figure, kept_figure
+from cylplan.widgets import CollisionExplorer
 
 arm = cylplan.Arm()
 rng = np.random.default_rng(1)
+
+# %% [markdown]
+# ## See it first
+# The explorer runs every test of this notebook on one motion P_h→P_g, the arm at P_h and
+# one cylinder. In 3-D: the obstacle and, translucent, the obstacle grown by the end
+# effector's margin F_ee; the motion (black); the **exact entry point and its outward
+# normal** (teal); the paper's P_C (magenta, usually far off the line) and the corrected
+# foot point (white, on it); the **arm at its real height z_h + a3** (orange) above the
+# height **eq. (20) looks at, z_h** (magenta bar); and, when the arm hits, the **q2 escape**
+# (green). Below it, a top view with both cones and the arm's vertical plane. Move the
+# obstacle: the table says each test's verdict, printed against exact.
+
+# %%
+CollisionExplorer()
 
 # %% [markdown]
 # ## The end effector: eq. (16) as printed
@@ -38,6 +55,13 @@ print(f"corrected: P_C = {corrected.round(1)},",
       f"{off_line(corrected):.1e} mm off the line")
 
 # %% [markdown]
+# The same case with a cylinder of radius 50 mm standing on P_ro: the printed P_C (magenta
+# cross) lies far from the motion; the corrected one is the foot on the segment.
+
+# %%
+collision_figure(collision_case(arm, p_h, p_g, [p_ro[0], p_ro[1], 50.0, 500.0]))
+
+# %% [markdown]
 # Even with P_C fixed, testing only P_C ∈ Ō misses real hits, because P_ro sits at the
 # floor and pulls the foot away from where the motion crosses the cylinder (errata item 15).
 # cylplan intersects the segment with the cylinder exactly (`collision.segment_entry`) and
@@ -56,11 +80,16 @@ while hits < 400:
         foot_hits += bool(obs.contains(row, foot)[0])
 print(f"segments that truly hit a cylinder: {hits}; the P_C test finds {foot_hits}")
 
+# %%
+counts_figure("item 15: true hits found, of 400 segments that hit",
+              {"exact segment test": hits, "P_C ∈ Ō test": foot_hits}, ["tab:cyan", "m"])
+
 # %% [markdown]
 # ## The arm: eq. (18)–(20)
 # The paper measures the arm at z_h, but the horizontal arm runs at z_rh = z_h + a3. As
-# printed, D_real = √(D_rO,R² − (z_h − z_rO)²) adds hundreds of millimetres in quadrature,
-# and the test almost never fires (errata item 19). It also measures to the *infinite* arm
+# printed, D_real² works out to the horizontal distance squared plus a3·(2z_h + a3): it adds
+# 162–280 mm in quadrature over W's heights (190–621.8 mm), and the test almost never fires
+# (errata item 19). It also measures to the *infinite* arm
 # line (item 20). cylplan tests the finite segment P_o2→P_rh and the gripper drop.
 
 # %% tags=["nbval-check-output"]
@@ -72,6 +101,11 @@ for q in rng.uniform(arm.limits[:, 0], arm.limits[:, 1], size=(3000, 4)):
         found += 1
         printed_found += collision.arm_distance_paper(arm, q, rows[i])["collides"]
 print(f"arm-obstacle contacts: {found}; the printed eq. (20) detects {printed_found}")
+
+# %%
+counts_figure("items 19, 20: arm contacts found, of 3000 random poses",
+              {"finite-segment test": found, "printed eq. (20)": printed_found},
+              ["tab:cyan", "m"])
 
 # %% [markdown]
 # ## Clearing the arm with joint 2: eq. (21)
@@ -94,6 +128,13 @@ print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm);",
       f"arm height then {height:.0f} mm over a 450 mm obstacle")
 
 # %% [markdown]
+# In the arm's vertical plane (right): the arm (orange) runs through the wall; the printed
+# test looks 60 mm lower (magenta); the lift (green) clears the top.
+
+# %%
+collision_figure(collision_case(arm, arm.fk(q_next), arm.fk(q_now), wall[0]))
+
+# %% [markdown]
 # ## The cones: eq. (22)–(23)
 # To save work the paper keeps only obstacles whose reference point lies within a cone of
 # half angle γ_h around the motion. Measured to the base point, that cone drops obstacles the
@@ -101,6 +142,7 @@ print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm);",
 # obstacle's angular radius asin((R + F)/d), which can never drop one:
 
 # %% tags=["nbval-check-output"]
+kept = {"printed": [], "corrected": []}
 segments = []
 while len(segments) < 1000:
     row = np.array([[rng.uniform(-500, 0), rng.uniform(-400, 400),  # x, y
@@ -115,6 +157,11 @@ for gamma in (90, 60, 30):
     fixed = sum(bool(collision.ee_cone_select(a, b, r, g)[0]) for a, b, r in segments)
     print(f"gamma_h = {gamma:2d} deg: printed cone keeps {printed}/1000",
           f"hitting obstacles, corrected keeps {fixed}/1000")
+    kept["printed"].append(printed)
+    kept["corrected"].append(fixed)
+
+# %%
+kept_figure((90, 60, 30), kept["printed"], kept["corrected"], 1000)
 
 # %% [markdown]
 # Eq. (23) ranks several detected obstacles by (P_h→P_g · P_h→P_ro)/|P_h→P_g|²: the

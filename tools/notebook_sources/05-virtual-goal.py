@@ -8,12 +8,13 @@
 
 # %%
 import numpy as np
-import matplotlib.pyplot as plt
 
 import cylplan
 from cylplan import virtual_goal as vg
+from cylplan.viz.errata import eq27_figure
 from cylplan.viz.figures import top_view
 from cylplan.viz.widget import Viewer
+from cylplan.widgets import VirtualGoalExplorer
 
 scene = cylplan.Scene.example("paper-virtual-goal")
 arm = scene.arm
@@ -36,6 +37,19 @@ near_miss = (np.array([-(r_in - 1), 630.0, 300.0]),
 print("a chord 1 mm inside r_ib: printed test says it leaves W:",
       vg.leaves_workspace_paper(arm, *near_miss),
       "| exact test:", not vg.segment_in_workspace(arm, *near_miss))
+
+# %% [markdown]
+# ## Drag the goal
+# The grey cylinder is the core r < r_inner that the arm cannot reach. The line P_h→P_g is
+# black, and **magenta where it runs through the core**. The paper's 11 samples are the small
+# spheres: magenta where the printed test sees the core, white where it does not. The purple
+# lines are the search lines m→B of eq. (25), and the large purple sphere is the V_g the
+# corrected search chooses, with the two straight lines it offers. Eq. (27)'s moved midpoint
+# is shown printed (magenta) and corrected (teal) for the n_d you set. Drag the goal across
+# the column until the readout says **DISAGREE**: the line grazes the core between two samples.
+
+# %%
+VirtualGoalExplorer(scene)
 
 # %% [markdown]
 # ## The search: eq. (24)–(26)
@@ -68,6 +82,9 @@ for n_d in (0.25, 0.5, 0.75):
     print(f"n_d = {n_d}: printed m at polar angle {printed_angle:.2f} deg, "
           f"corrected m at {corrected_angle:.2f} deg")
 
+# %%
+eq27_figure(scene)
+
 # %% [markdown]
 # ## Planning through the virtual goal
 # The path is planned in two parts: P_h → V_g, then V_g → P_g.
@@ -78,9 +95,7 @@ print("status:", result.status.value, "| virtual goals:", len(result.virtual_goa
 print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
 
 # %%
-fig, ax = plt.subplots(figsize=(6, 6))
-top_view(scene, result, ax=ax)
-plt.show()
+top_view(scene, result)
 
 # %%
 viewer = Viewer(scene, result)

@@ -12,6 +12,10 @@ import cylplan
 from cylplan import collision, joints, vectors
 from cylplan import obstacles as obs
 from cylplan import virtual_goal as vg
+from cylplan.viz import errata
+from cylplan.viz.collision_view import collision_case, collision_figure
+from cylplan.viz.goal_view import goal_case, goal_figure
+from cylplan.viz.widget import Viewer
 
 arm = cylplan.Arm()
 six = cylplan.Scene.example("paper-six-obstacles")
@@ -47,11 +51,22 @@ turn = np.degrees(np.arccos(a @ res))
 print(f"corrected (surface normal): the step turns {turn:.2f} deg")
 
 # %% [markdown]
+# Printed (left): the repel vector (red) lies on the attract line, pointing back; the
+# resultant (black) keeps the attract vector's direction. Corrected (right): the repel
+# vector follows the surface normal and the step turns away from the cylinder.
+
+# %%
+errata.repel_figure(one_cylinder)
+
+# %% [markdown]
 # ## Item 10: eq. (11) drops "+ P_h"
 
 # %% tags=["nbval-check-output"]
 print("printed:", vectors.step_paper([0, 3, 4], 5.0),
       "| corrected:", vectors.step([100, 200, 300], [0, 3, 4], 5.0))
+
+# %%
+errata.step_figure()
 
 # %% [markdown]
 # ## Items 14 and 15: eq. (16)'s foot point, and testing only P_C
@@ -74,6 +89,13 @@ while hits < 300:
 print(f"P_C-in-obstacle test finds {found} of {hits} true hits;",
       f"the exact entry finds {hits}")
 
+# %%
+collision_figure(collision_case(arm, p_h, p_g, [p_ro[0], p_ro[1], 50.0, 500.0]))
+
+# %%
+errata.counts_figure(f"item 15: true hits found, of {hits} segments that hit",
+                     {"exact entry": hits, "P_C ∈ Ō test": found}, ["tab:cyan", "m"])
+
 # %% [markdown]
 # ## Item 17: the cone of eq. (22) drops obstacles in the way
 
@@ -91,6 +113,9 @@ while total < 500:
 print(f"gamma_h = 60 deg: printed cone keeps {kept_printed}/{total}",
       "obstacles that are hit;",
       f"corrected keeps {kept}/{total}")
+
+# %%
+errata.kept_figure([60], [kept_printed], [kept], total)
 
 # %% [markdown]
 # ## Items 19 and 20: the arm test looks at the wrong height
@@ -110,6 +135,13 @@ print(f"{contacts} arm contacts: printed eq. (20) finds {printed_hits};",
       f"with z_rh = z_h + a3 it finds {fixed_z_hits};",
       f"the finite-segment test finds {contacts}")
 
+# %%
+errata.counts_figure(f"items 19, 20: arm contacts found, of {contacts}",
+                     {"finite segment at z_h + a3": contacts,
+                      "eq. (20) with z_rh = z_h + a3": fixed_z_hits,
+                      "printed eq. (20)": printed_hits},
+                     ["tab:cyan", "tab:orange", "m"])
+
 # %% [markdown]
 # ## Item 21: eq. (21)'s q2 step — lowering can never clear a floor-standing cylinder
 
@@ -124,6 +156,9 @@ print(f"smallest clearing move: q2 {delta:+.0f} mm (i = {i})")
 print("every lowering step still collides:",
       all(collision.body_hits(arm, q, wall, 10, 10, 5).any() for q in lowered))
 
+# %%
+collision_figure(collision_case(arm, arm.fk(q_next), arm.fk(q_now), wall[0]))
+
 # %% [markdown]
 # ## Item 22: the workspace line test samples too coarsely and ignores the sector
 
@@ -134,6 +169,14 @@ chord = (np.array([-(r_in - 1), 630.0, 300.0]),
 print("chord 1 mm inside the core: printed test flags it:",
       vg.leaves_workspace_paper(arm, *chord),
       "| exact test flags it:", not vg.segment_in_workspace(arm, *chord))
+
+# %% [markdown]
+# The chord's part inside the core (magenta) falls between two of the paper's samples
+# (all white: none is inside).
+
+# %%
+empty = cylplan.Scene(obstacles=[], start=chord[0], goal=chord[1])
+goal_figure(empty, goal_case(empty, chord[1]))
 
 # %% [markdown]
 # ## Item 25: eq. (27) returns the same search line
@@ -151,6 +194,9 @@ angles = sorted(round(polar_angle(vg.moved_midpoint(s.start, s.goal, n)), 2)
                 for n in (0.2, 0.5, 0.8))
 print("corrected:                                  ", angles)
 
+# %%
+errata.eq27_figure(s)
+
 # %% [markdown]
 # ## Items 26 and 27: the joint solve drifts
 
@@ -160,6 +206,9 @@ e = joints.paper_solve_error(arm, result.points)
 print(f"paper-virtual-goal: eq. (28)-(30) q1 error up to {e.max_q1_error_deg:.2f} deg,",
       f"end effector off by up to {e.max_position_error_mm:.1f} mm; the exact solve: 0")
 
+# %%
+errata.drift_figure(arm, result.points, "paper-virtual-goal, top view")
+
 # %% [markdown]
 # ## Item 29: "no local minima"
 
@@ -167,6 +216,11 @@ print(f"paper-virtual-goal: eq. (28)-(30) q1 error up to {e.max_q1_error_deg:.2f
 trap = cylplan.Scene.example("trap-near-core")
 plain = cylplan.plan(trap, params=cylplan.PlannerParams(escape=False))
 print("plain field on trap-near-core:", plain.status.value)
+
+# %%
+escaped = cylplan.plan(trap)
+errata.two_plans_figure(trap, plain, escaped, f"plain field: {plain.status.value}",
+                        f"with the escape: {escaped.status.value}")
 
 # %% [markdown]
 # ## The whole printed pipeline
@@ -179,3 +233,17 @@ for mode in ("paper", "corrected"):
     rep = cylplan.verify(r, six)
     print(f"{mode:9s}: {r.status.value:9s} collision: {rep.collision},",
           f"minimum clearance {rep.min_clearance:.1f} mm")
+
+# %%
+errata.pipelines_figure(six)
+
+# %% [markdown]
+# And in 3-D: the printed pipeline's path (magenta) with the arm at its first colliding
+# joint set, beside the corrected path (dark).
+
+# %%
+paper_plan = cylplan.plan(six, params=cylplan.PlannerParams(mode="paper"))
+viewer = Viewer()
+viewer.show_pipelines(six, cylplan.plan(six), paper_plan,
+                      cylplan.verify(paper_plan, six).first_collision)
+viewer
