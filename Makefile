@@ -8,7 +8,7 @@ PORT ?= 8888
 # With a C compiler the install compiles the planner (setup.py), and `make test` checks that it did.
 HAVE_CC := $(shell command -v cc >/dev/null 2>&1 && echo 1 || echo 0)
 
-.PHONY: lab test test-fast bench demo generate clean
+.PHONY: lab test test-fast bench demo generate screens clean
 
 # setup.py compiles these with mypyc: an edit reinstalls, so `make test` tests the compiled planner.
 COMPILED_SOURCES := cylplan/_kinematics.py cylplan/arm.py cylplan/collision.py cylplan/planner.py
@@ -36,6 +36,10 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	-$(PY) -m pip install --quiet roboticstoolbox-python
 	$(PY) benchmarks/run.py
+
+## A screenshot of every notebook run in JupyterLab in headless Chromium, for reviewers (docs/screens/).
+screens: $(STAMP)
+	CYLPLAN_SAVE_SCREENSHOTS=1 CYLPLAN_RUNNING_AS_TEST=1 $(PY) -m pytest -p no:cacheprovider -q tests/test_pages_browser.py tests/test_viz_browser.py
 
 ## The paper's two experiments as HTML viewers and PNG figures.
 demo: $(STAMP)

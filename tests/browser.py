@@ -176,3 +176,74 @@ def run_all_cells(page, tries: int = 5) -> None:
         except Exception:  # noqa: BLE001 - Playwright's TimeoutError: try the menu again
             accept_kernel_dialog(page)
     raise AssertionError("Run All Cells never started the notebook")
+
+
+# ------------------------------------------------------------ notebooks in the page
+def run_notebook(page, url: str, token: str, name: str, timeout_ms: int = 180_000) -> None:
+    """Open a notebook in JupyterLab, Run All, and wait until every cell ran and every viewer got its scene."""
+    open_and_run(page, url, token, name)
+    page.wait_for_function(
+        "() => { const p = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')].map(e => e.textContent);"
+        " return p.length > 0 && p.every(t => /\\[[0-9]+\\]/.test(t)); }", timeout=timeout_ms)
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('.cylplan-viewer')].every(e => Number(e.dataset.commandsApplied || 0) > 5)",
+        timeout=timeout_ms)
+    time.sleep(1.0)
+
+
+def viewer_canvas(viewer) -> np.ndarray:
+    """Pixels of one viewer's canvas, scrolled into view and left a moment to render."""
+    viewer.scroll_into_view_if_needed()
+    time.sleep(0.6)
+    return pixels(viewer.locator("canvas").first.screenshot())
+
+
+def content_fraction(image: np.ndarray) -> float:
+    """Share of pixels that are coloured or dark: the pale sky and floor are neither, a blank canvas has none."""
+    spread = image.max(axis=-1) - image.min(axis=-1)
+    return float(((spread > 60) | (image.max(axis=-1) < 90)).mean())
+
+
+def commands_applied(viewer) -> int:
+    return int(viewer.get_attribute("data-commands-applied") or 0)
+
+
+def wait_for_more_commands(viewer, before: int, timeout: float = 20.0) -> None:
+    deadline = time.time() + timeout
+    while commands_applied(viewer) <= before and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.8)
+
+
+ONE_PIXEL_PIXELS = """(frame) => {
+  // How many pixels the vectors would cover if they were one pixel wide: the screen length of every part.
+  const v = frame.cylplanViewer, camera = v.camera, w = frame.clientWidth, h = frame.clientHeight;
+  let total = 0;
+  v.scene.traverse((o) => {
+    let inVectors = false;
+    for (let p = o; p; p = p.parent) if (p.name === "vectors") inVectors = true;
+    if (!inVectors || !o.isMesh || !o.visible) return;
+    o.geometry.computeBoundingBox();
+    const box = o.geometry.boundingBox, corners = [];
+    for (const x of [box.min.x, box.max.x]) for (const y of [box.min.y, box.max.y]) for (const z of [box.min.z, box.max.z]) {
+      const c = camera.position.clone().set(x, y, z).applyMatrix4(o.matrixWorld).project(camera);
+      corners.push([(c.x + 1) / 2 * w, (1 - c.y) / 2 * h]);
+    }
+    let longest = 0;
+    for (const a of corners) for (const b of corners) longest = Math.max(longest, Math.hypot(a[0] - b[0], a[1] - b[1]));
+    total += longest;
+  });
+  return total;
+}"""
+
+
+def scroll_parent_top(page, element) -> float:
+    """scrollTop of the element's nearest scrolling ancestor (JupyterLab's notebook panel)."""
+    return page.evaluate("""(e) => { let p = e.parentElement;
+      while (p && !(p.scrollHeight > p.clientHeight && /(auto|scroll)/.test(getComputedStyle(p).overflowY))) p = p.parentElement;
+      return p ? p.scrollTop : -1; }""", element.element_handle())
+
+
+def camera_distance(page, viewer) -> float:
+    return page.evaluate("(f) => f.cylplanViewer.camera.position.distanceTo(f.cylplanViewer.controls.target)",
+                         viewer.element_handle())

@@ -355,7 +355,7 @@ class _AnimationTarget:
 # --------------------------------------------------------------------- camera
 VERTICAL_FOV_DEG = 36.0   # narrower than meshcat's 75°: less distortion near the camera
 ASPECT = 2.2              # width / height of a viewer in a notebook column (1000 x 460 px)
-ELEVATION_DEG = 20.0      # how far above the horizontal the camera looks down
+ELEVATION_DEG = 28.0      # how far above the horizontal the camera looks down (within 30° of the arm plane's normal)
 
 
 def scene_points(scene) -> np.ndarray:

@@ -91,7 +91,7 @@ class Viewer(anywidget.AnyWidget):
         sphere and a label mark, so the collision is seen, not only read.
         """
         q = paper.joints[first_collision] if first_collision is not None else None
-        self.show_scene(scene, corrected, q=q, reframe=True)
+        self.show_scene(scene, corrected, q=q, reframe=True, elevation_deg=50.0)  # paths read best from above
         commands = ms.path_commands(paper.points, name="paper_path", colour=ms.COLOURS["contact"])
         labels = ms.obstacle_labels(scene)
         if first_collision is not None:

@@ -145,7 +145,7 @@ class CollisionExplorer(widgets.VBox):
         if self.viewer.scene is None:  # frame the motion, the arm and the obstacle, not all of W
             focus = np.array([k.p_h, k.p_g, *k.body, [x - radius, y - radius, 0.0], [x + radius, y + radius, height],
                               [0.0, 0.0, 0.0]])
-            focus = np.concatenate([focus - 60.0, focus + 60.0])
+            focus = np.concatenate([focus - 120.0, focus + 120.0])
             position, target = ms.camera_for(layout, k.q, elevation_deg=25.0, points=focus)
             commands += ms.camera_commands(position)
             self.viewer.camera_target = ms.camera_target_local(target)

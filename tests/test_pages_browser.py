@@ -1,0 +1,117 @@
+"""What the student sees, in JupyterLab in headless Chromium: every notebook run in one Lab and one browser.
+
+Every viewer's canvas shows something; the explorers that draw vectors
+change a visible share of the canvas when "show vectors" or the
+printed/corrected toggle changes (more than three times what the same
+arrows would cover one pixel wide); the wheel over a viewer nobody clicked
+scrolls the page, and zooms the view once it has been clicked.
+``CYLPLAN_SAVE_SCREENSHOTS=1`` also writes docs/screens/ (``make screens``).
+"""
+
+import os
+import pathlib
+import time
+
+import pytest
+
+from .browser import (ONE_PIXEL_PIXELS, browser, camera_distance, changed_fraction, commands_applied,
+                      content_fraction, copy_without_outputs, jupyter_lab, run_notebook, scroll_parent_top,
+                      viewer_canvas, wait_for_more_commands)
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+SCREENS = ROOT / "docs" / "screens"
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    root = tmp_path_factory.mktemp("lab")
+    for path in NOTEBOOKS:
+        copy_without_outputs(path, root)
+    with jupyter_lab(root) as (url, token), browser(1280, 1000) as page:
+        yield page, url, token
+
+
+def explorer_of(page, viewer_index: int, control_text: str):
+    """The explorer (a widget box) holding the viewer with that index and a control showing ``control_text``."""
+    viewer = page.locator(".cylplan-viewer").nth(viewer_index)
+    box = page.locator(".widget-vbox", has=viewer).filter(has=page.get_by_text(control_text, exact=True)).last
+    return viewer, box
+
+
+def toggled_change(page, viewer, click) -> tuple[float, float]:
+    """(changed pixels, one-pixel bound of the vectors drawn before or after) when ``click`` runs."""
+    before = viewer_canvas(viewer)
+    bound_before = page.evaluate(ONE_PIXEL_PIXELS, viewer.element_handle())
+    count = commands_applied(viewer)
+    click()
+    wait_for_more_commands(viewer, count)
+    after = viewer_canvas(viewer)
+    bound_after = page.evaluate(ONE_PIXEL_PIXELS, viewer.element_handle())
+    changed = changed_fraction(before, after) * before.shape[0] * before.shape[1]
+    return changed, max(bound_before, bound_after)
+
+
+def check_vector_toggles(page, viewer_index: int, has_mode: bool) -> None:
+    viewer, box = explorer_of(page, viewer_index, "show vectors")
+    checkbox = box.locator(".widget-checkbox input").first
+    changed, one_pixel = toggled_change(page, viewer, checkbox.click)
+    assert one_pixel > 50, "no vectors were drawn to toggle"
+    assert changed > 3 * one_pixel, f"show vectors changed {changed:.0f} px; one-pixel arrows would be {one_pixel:.0f}"
+    checkbox.click()  # vectors on again
+    wait_for_more_commands(viewer, commands_applied(viewer) - 1)
+    if has_mode:
+        printed = box.locator(".widget-toggle-button", has_text="printed").first
+        changed, one_pixel = toggled_change(page, viewer, printed.click)
+        assert changed > one_pixel, f"printed/corrected changed only {changed:.0f} px ({one_pixel:.0f} one-pixel)"
+
+
+def check_wheel(page, viewer) -> None:
+    viewer.scroll_into_view_if_needed()
+    box = viewer.bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    top, distance = scroll_parent_top(page, viewer), camera_distance(page, viewer)
+    page.mouse.wheel(0, 240)
+    time.sleep(0.6)
+    assert scroll_parent_top(page, viewer) > top, "the wheel over an unclicked viewer did not scroll the page"
+    assert camera_distance(page, viewer) == pytest.approx(distance), "an unclicked viewer zoomed"
+    viewer.scroll_into_view_if_needed()
+    time.sleep(0.8)  # the page's own scrolling settles before the click
+    box = viewer.bounding_box()
+    page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    assert viewer.get_attribute("data-zoom-engaged") == "1"
+    top, distance = scroll_parent_top(page, viewer), camera_distance(page, viewer)
+    page.mouse.wheel(0, 240)
+    time.sleep(0.6)
+    assert scroll_parent_top(page, viewer) == top, "a clicked viewer let the wheel scroll the page"
+    assert camera_distance(page, viewer) != pytest.approx(distance), "a clicked viewer did not zoom"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_every_viewer_shows_its_scene(lab, path):
+    page, url, token = lab
+    run_notebook(page, url, token, path.name)
+    viewers = page.locator(".cylplan-viewer")
+    shots = []
+    for k in range(viewers.count()):
+        image = viewer_canvas(viewers.nth(k))
+        assert content_fraction(image) > 0.01, f"viewer {k} of {path.stem} is blank"
+        shots.append(k)
+    if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):
+        SCREENS.mkdir(parents=True, exist_ok=True)
+        target = viewers.first if viewers.count() else page.locator(".jp-OutputArea-output img").first
+        target.scroll_into_view_if_needed()
+        page.evaluate("(e) => e.scrollIntoView({block: 'start'})", target.element_handle())
+        time.sleep(0.8)
+        page.screenshot(path=str(SCREENS / f"{path.stem}.png"))
+    stem = path.stem[:2]
+    if stem == "03":
+        check_vector_toggles(page, viewers.count() - 1, has_mode=True)
+        check_wheel(page, viewers.nth(viewers.count() - 1))
+    elif stem == "04":
+        check_vector_toggles(page, 0, has_mode=False)
+    elif stem == "07":
+        index = next(k for k in range(viewers.count())
+                     if page.locator(".widget-vbox", has=viewers.nth(k)).filter(
+                         has=page.get_by_text("show vectors", exact=True)).count())
+        check_vector_toggles(page, index, has_mode=False)
