@@ -12,11 +12,12 @@ sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import bench_kinematics  # noqa: E402
 import bench_planner  # noqa: E402
 import bench_viz  # noqa: E402
+import bench_browser  # noqa: E402
 
 
 def main() -> None:
     print(f"cylplan benchmarks on {platform.machine()} Python {platform.python_version()}, {os.cpu_count()} cores")
-    for module in (bench_kinematics, bench_planner, bench_viz):
+    for module in (bench_kinematics, bench_planner, bench_viz, bench_browser):
         module.main()
         print()
 

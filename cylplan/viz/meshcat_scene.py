@@ -129,22 +129,45 @@ def _unlit(colour: int, **properties):
     return g.MeshBasicMaterial(color=colour, **properties)
 
 
+def _stem_transform(point) -> np.ndarray:
+    """A unit-height post (1 m along meshcat's y) scaled to stand from the floor up to ``point``."""
+    height = max(float(point[2]), 1.0)
+    scale = np.diag([1.0, float(_m(height)), 1.0, 1.0])
+    return _translation([point[0], point[1], height / 2.0]) @ STAND_ON_Z @ scale
+
+
 def _stem(name: str, point, colour: int) -> list:
     """A thin post from the floor to a marker: where a point floats is hard to judge in 3-D without it."""
     path = _path(ROOT, "markers", f"{name}_stem")
-    height = max(float(point[2]), 1.0)
-    return [SetObject(g.Cylinder(float(_m(height)), float(_m(2.0))), _material(colour, 0.6), path),
-            SetTransform(_translation([point[0], point[1], height / 2.0]) @ STAND_ON_Z, path)]
+    return [SetObject(g.Cylinder(1.0, float(_m(2.0))), _unlit(colour, opacity=0.6), path),
+            SetTransform(_stem_transform(point), path)]
+
+
+def _marker_points(scene, virtual_goals) -> list[tuple[str, np.ndarray, str]]:
+    named = [("start", scene.start, "start"), ("goal", scene.goal, "goal")]
+    return named + [(f"virtual_goal_{i}", np.asarray(v), "virtual_goal") for i, v in enumerate(virtual_goals)]
 
 
 def marker_commands(scene, virtual_goals=()) -> list:
     """Spheres on posts at the start (green), the goal (blue) and each virtual goal (purple)."""
     commands = [Delete(_path(ROOT, "markers"))]
-    named = [("start", scene.start, "start"), ("goal", scene.goal, "goal")]
-    named += [(f"virtual_goal_{i}", v, "virtual_goal") for i, v in enumerate(virtual_goals)]
-    for name, point, colour in named:
+    for name, point, colour in _marker_points(scene, virtual_goals):
         commands += point_marker_commands(name, point, COLOURS[colour], MARKER_RADIUS)
         commands += _stem(name, point, COLOURS[colour])
+    return commands
+
+
+def marker_move_commands(scene, virtual_goals=()) -> list:
+    """Move the markers ``marker_commands`` drew (same number of virtual goals): transforms only.
+
+    Replacing an object makes three.js drop and recompile its shader when no
+    other object shares it, which costs a frame of 100 ms in software WebGL;
+    moving it costs nothing.
+    """
+    commands = []
+    for name, point, _ in _marker_points(scene, virtual_goals):
+        commands.append(SetTransform(_translation(point), _path(ROOT, "markers", name)))
+        commands.append(SetTransform(_stem_transform(point), _path(ROOT, "markers", f"{name}_stem")))
     return commands
 
 

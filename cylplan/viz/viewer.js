@@ -26,6 +26,18 @@ function loadMeshCat(model) {
   return window.__cylplanMeshCat;
 }
 
+function softwareWebGL() {
+  try {
+    const gl = document.createElement("canvas").getContext("webgl");
+    const info = gl && gl.getExtension("WEBGL_debug_renderer_info");
+    const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : "";
+    gl && gl.getExtension("WEBGL_lose_context")?.loseContext(); // give the probe's context back at once
+    return /swiftshader|llvmpipe|software/i.test(name);
+  } catch (error) {
+    return false;
+  }
+}
+
 function overlay(frame, className, css) {
   const div = document.createElement("div");
   div.className = className;
@@ -70,7 +82,15 @@ async function render({ model, el }) {
     "background:rgba(255,255,255,0.8);padding:2px 6px;border-radius:4px;pointer-events:none");
 
   const MeshCat = await loadMeshCat(model);
-  const viewer = new MeshCat.Viewer(pane);
+  // Without a GPU (software WebGL: SwiftShader, llvmpipe) 4x antialiasing makes every frame cost
+  // over 100 ms and a drag stutters; there, draw without it.
+  let renderer;
+  if (softwareWebGL()) {
+    renderer = new MeshCat.THREE.WebGLRenderer({ antialias: false, alpha: true });
+    pane.appendChild(renderer.domElement);
+  }
+  const viewer = new MeshCat.Viewer(pane, true, renderer);
+  frame.dataset.antialias = renderer ? "off" : "on";
   frame.cylplanViewer = viewer; // for the browser tests
   const setSize = viewer.set_3d_pane_size.bind(viewer);
   // meshcat sizes itself from the window; size it from the pane instead.

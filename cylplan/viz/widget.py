@@ -38,6 +38,7 @@ class Viewer(anywidget.AnyWidget):
         self.scene = None
         self._legend_scene: list = []
         self._legend_vectors: list = []
+        self._virtual_goals_drawn = 0
         self.sent_commands = 0
         self.on_msg(self._on_message)
         if scene is not None:
@@ -79,10 +80,38 @@ class Viewer(anywidget.AnyWidget):
         commands = [ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=False)
         self.apply(commands + (ms.camera_commands(position) if reframe else []))
         self.labels = ms.obstacle_labels(scene)
+        self._virtual_goals_drawn = len(plan.virtual_goals) if plan is not None else 0
         keys = ["obstacle", "start", "goal"] + (["path"] if plan is not None and len(plan.points) > 1 else [])
         keys += ["virtual_goal"] if plan is not None and len(plan.virtual_goals) else []
         self._legend_scene = ms.legend(*keys)
         self.legend = self._legend_scene + self._legend_vectors
+
+    def update_plan(self, scene, plan) -> None:
+        """Redraw only what a replan changes: moved obstacles, the markers and the path (the scene editor's drag).
+
+        Everything else (floor, workspace, arm, camera) stays as drawn, so a
+        drag sends a few kilobytes per move instead of the whole scene.
+        """
+        old = self.scene
+        if old is None or len(old.obstacles) != len(scene.obstacles) or old.arm != scene.arm:
+            self.show_scene(scene, plan)
+            return
+        commands = []
+        for i, (a, b) in enumerate(zip(old.obstacles, scene.obstacles)):
+            if (a.radius, a.height) != (b.radius, b.height):
+                self.show_scene(scene, plan, reframe=False)
+                return
+            if (a.x, a.y) != (b.x, b.y):
+                commands += ms.move_obstacle_commands(i, b.x, b.y, b.height)
+        if len(plan.virtual_goals) == self._virtual_goals_drawn:
+            commands += ms.marker_move_commands(scene, plan.virtual_goals)
+        else:
+            commands += ms.marker_commands(scene, plan.virtual_goals)
+        commands += ms.path_commands(plan.points)
+        self._virtual_goals_drawn = len(plan.virtual_goals)
+        self.scene = scene
+        self.apply(commands)
+        self.labels = ms.obstacle_labels(scene)
 
     def show_pipelines(self, scene, corrected, paper, first_collision: int | None) -> None:
         """The corrected path (dark) and the paper pipeline's path (magenta) in one view.

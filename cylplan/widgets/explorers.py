@@ -329,7 +329,7 @@ class SceneEditor(widgets.VBox):
         result = self._plan(scene)
         self.replans += 1
         self.scene, self.result = scene, result
-        self.viewer.show_scene(scene, result)
+        self.viewer.update_plan(scene, result)
         r = result
         self.readout.value = table([("status", r.status.value), ("steps", r.steps), ("points", len(r.points)),
                                     ("virtual goals", len(r.virtual_goals)), ("escapes", r.escapes),
