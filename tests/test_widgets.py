@@ -325,3 +325,19 @@ def test_virtual_goal_explorer_reports_when_the_samples_miss_the_core():
     explorer = W.VirtualGoalExplorer(scene, goal=found)
     assert explorer.case.leaves_exact and not explorer.case.leaves_printed
     assert "DISAGREE" in explorer.readout.value
+
+
+def test_scene_editor_replan_moves_markers_instead_of_replacing_them(six):
+    """A drag redraws the path and moves the rest: no floor, arm or marker is sent again."""
+    scene, _ = six
+    editor = W.SceneEditor(scene)
+    objects = {p: c for p, c in scene_objects(editor.viewer).items()}
+    sent = editor.viewer.sent_commands
+    editor.goal["y"].value = editor.goal["y"].value - 10.0
+    after = scene_objects(editor.viewer)
+    assert after["/cylplan/markers/goal"] == objects["/cylplan/markers/goal"]       # the same sphere, moved
+    assert after["/cylplan/floor/disc"] == objects["/cylplan/floor/disc"]
+    assert after["/cylplan/path"] != objects["/cylplan/path"]
+    assert editor.viewer.sent_commands - sent < 15
+    goal = scene_paths(editor.viewer)["/cylplan/markers/goal"]["matrix"]
+    np.testing.assert_allclose(np.array(goal).reshape(4, 4).T[:3, 3], editor.scene.goal / 1000.0)
