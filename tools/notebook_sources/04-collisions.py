@@ -81,8 +81,9 @@ while hits < 400:
 print(f"segments that truly hit a cylinder: {hits}; the P_C test finds {foot_hits}")
 
 # %%
-counts_figure("item 15: true hits found, of 400 segments that hit",
-              {"exact segment test": hits, "P_C ∈ Ō test": foot_hits}, ["tab:cyan", "m"])
+found_by = {"exact segment test": hits, "P_C ∈ Ō test": foot_hits}
+counts_figure("item 15: true hits found, of 400 segments that hit", found_by,
+              ["tab:cyan", "m"])
 
 # %% [markdown]
 # ## The arm: eq. (18)–(20)
