@@ -31,7 +31,7 @@ def emulator(tmp_path):
 
     def start(transport="tcp", **options):
         log = tmp_path / f"emulator-{len(started)}.log"
-        process, url = start_emulator({**options, "log": log}, transport=transport)
+        process, url = start_emulator(options, transport=transport, log=log)
         started.append(process)
         return url, log
 

@@ -4,6 +4,8 @@
 joint sets to the controller one by one, each acknowledged before the next.
 """
 
-from .link import Link, StreamRun, check_stream, connect, resample, start_emulator
+from .link import (EMULATOR_URL_OPTIONS, HardwareSettingError, Link, StreamRun, check_rate, check_stream, connect,
+                   resample, start_emulator, stop_emulator)
 
-__all__ = ["Link", "StreamRun", "check_stream", "connect", "resample", "start_emulator"]
+__all__ = ["EMULATOR_URL_OPTIONS", "HardwareSettingError", "Link", "StreamRun", "check_rate", "check_stream", "connect",
+           "resample", "start_emulator", "stop_emulator"]

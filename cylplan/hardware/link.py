@@ -1,29 +1,69 @@
 """The real mode (§6): stream a plan's joint sets to a controller over a serial port or TCP.
 
-``connect(url)`` takes any pyserial URL: a serial port (``/dev/ttyUSB0``), a
-networked controller (``socket://host:port``, the only way a cloud kernel
-reaches a real arm), or ``cylplan://emulator`` (optionally
-``cylplan://emulator?drop=0.05&corrupt=0.01``), which starts the emulator
-process on 127.0.0.1 for you. The protocol is in ``PROTOCOL.md``.
+``connect(url)`` takes a serial port (``/dev/ttyUSB0``, ``COM3``), a networked
+controller (``socket://host:port``, the only way a cloud kernel reaches a real
+arm), or ``cylplan://emulator`` (optionally
+``cylplan://emulator?drop=0.05&corrupt=0.01``; the options are the fixed set in
+``EMULATOR_OPTIONS``), which starts the emulator process on 127.0.0.1 for you.
+The protocol is in ``PROTOCOL.md``.
+
+Whatever the other end sends, the link raises ``HardwareError`` and nothing
+else; every refusal (a ``NAK``) is a refusal; a stream can be stopped or
+e-stopped at any moment and takes effect before the next set is sent.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
+import os
+import select
 import subprocess
 import sys
 import threading
 import time
 import urllib.parse
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..arm import Arm
-from ..errors import HardwareError
+from ..errors import FieldError, HardwareError
 from ..units import to_degrees
 from . import protocol as p
 
 JOINT_NAMES = ("q1", "q2", "q3", "q4")
+#: The stream rate's range: the longest frame period is 1 / MIN_RATE_HZ = 10 s.
+MIN_RATE_HZ, MAX_RATE_HZ = 0.1, 1000.0
+#: A stream ends in "the line is too noisy" when this many of the last NOISE_WINDOW attempts failed.
+NOISE_WINDOW, NOISE_FAILURES = 200, 180
+#: The most joint sets ``resample`` makes.
+MAX_SETS = 10**6
+
+
+class HardwareSettingError(HardwareError, FieldError):
+    """A link setting (``rate_hz``, ``timeout``, a URL option, ...) that breaks its rule; nothing was sent."""
+
+    def __init__(self, field: str, value, rule: str):
+        self.field, self.value, self.rule = field, value, rule
+        self.last_acknowledged = None
+        Exception.__init__(self, f"{field} {rule} (got {value!r}); nothing was sent")
+
+
+def check_number(name: str, value, low: float, high: float, kind=float):
+    """``value`` as ``kind`` if it is a real number (an int for ``int``) in [low, high]; else HardwareSettingError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real if kind is float else numbers.Integral):
+        raise HardwareSettingError(name, value, f"must be {'a number' if kind is float else 'an integer'} "
+                                   f"in [{low:g}, {high:g}]")
+    if not (math.isfinite(value) and low <= value <= high):
+        raise HardwareSettingError(name, value, f"must be in [{low:g}, {high:g}]")
+    return kind(value)
+
+
+def check_rate(rate_hz) -> float:
+    """``rate_hz`` as a float in [MIN_RATE_HZ, MAX_RATE_HZ] (a frame period of at most 10 s)."""
+    return check_number("rate_hz", rate_hz, MIN_RATE_HZ, MAX_RATE_HZ)
 
 
 @dataclass
@@ -61,11 +101,13 @@ def check_stream(joints, limits: np.ndarray, max_speed: np.ndarray, rate_hz: flo
     Raises ``HardwareError`` naming the set, the joint and the bound; returns
     the joint sets as an (N, 4) float array when all is well.
     """
-    q = np.asarray(joints, dtype=float)
+    try:
+        q = np.asarray(joints, dtype=float)
+    except (TypeError, ValueError):
+        q = np.empty((0, 0))
     if q.ndim != 2 or q.shape[1] != 4 or not np.isfinite(q).all():
         raise HardwareError("joint sets must be a finite (N, 4) array [q1 rad, q2 mm, q3 mm, q4 rad]; nothing was sent")
-    if rate_hz <= 0 or not np.isfinite(rate_hz):
-        raise HardwareError(f"rate_hz must be > 0 (got {rate_hz}); nothing was sent")
+    rate_hz = check_rate(rate_hz)
     outside = (q < limits[:, 0] - 1e-9) | (q > limits[:, 1] + 1e-9)
     if outside.any():
         k, j = (int(v) for v in np.argwhere(outside)[0])
@@ -95,15 +137,52 @@ def resample(joints, max_speed, rate_hz: float, margin: float = 0.9) -> np.ndarr
     The new sets lie on the joint-space lines between the old ones: the very
     motion ``cylplan.verify`` checked, only in smaller steps.
     """
-    q = np.asarray(joints, dtype=float).reshape(-1, 4)
+    rate_hz = check_rate(rate_hz)
+    try:
+        q = np.asarray(joints, dtype=float).reshape(-1, 4)
+    except (TypeError, ValueError):
+        raise HardwareError("joint sets must be a finite (N, 4) array [q1 rad, q2 mm, q3 mm, q4 rad]; "
+                            "nothing was sent") from None
+    if not np.isfinite(q).all():
+        raise HardwareError("joint sets must be finite; nothing was sent")
     if len(q) < 2:
         return q.copy()
     allowed = np.asarray(max_speed, dtype=float) * margin / rate_hz
-    counts = np.maximum(1, np.ceil((np.abs(np.diff(q, axis=0)) / allowed).max(axis=1)).astype(int))
+    if not (np.all(np.isfinite(allowed)) and np.all(allowed > 0)):
+        raise HardwareError(f"max_speed must be finite and > 0 for every joint (got {list(max_speed)}); "
+                            "nothing was sent")
+    ratio = (np.abs(np.diff(q, axis=0)) / allowed).max(axis=1)
+    if ratio.sum() > MAX_SETS:
+        raise HardwareError(f"resampling would need about {ratio.sum():.3g} sets (more than {MAX_SETS}): "
+                            "raise rate_hz or check the speed limits; nothing was sent")
+    counts = np.maximum(1, np.ceil(ratio).astype(int))
     pieces = [q[:1]]
     for a, b, n in zip(q[:-1], q[1:], counts):
         pieces.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
     return np.vstack(pieces)
+
+
+class _Malformed(Exception):
+    """A reply with a good checksum whose content breaks the protocol (noise that passed the CRC, or a lying controller)."""
+
+
+def _ints(frame: p.Frame, count: int) -> list[int]:
+    if len(frame.fields) != count:
+        raise _Malformed(f"{frame.type} with {len(frame.fields)} fields, expected {count}")
+    try:
+        return frame.ints()
+    except p.ProtocolError as error:
+        raise _Malformed(f"{frame.type}: {error}") from None
+
+
+def _parse_nak(frame: p.Frame) -> str:
+    if len(frame.fields) != 2 or not p.is_text(frame.fields[1]):
+        raise _Malformed(f"NAK with fields {list(frame.fields)[:3]}, expected <index>,<reason>")
+    try:
+        p.parse_int(frame.fields[0])
+    except p.ProtocolError as error:
+        raise _Malformed(f"NAK: {error}") from None
+    return frame.fields[1]
 
 
 class Link:
@@ -113,23 +192,31 @@ class Link:
                  emulator: subprocess.Popen | None = None, url: str = ""):
         self.port = port
         self.arm = arm or Arm()
-        self.timeout = timeout
-        self.retries = retries
+        self.timeout = check_number("timeout", timeout, 0.001, 10.0)
+        self.retries = check_number("retries", retries, 1, 1000, int)
         self.emulator = emulator
         self.url = url
         self._seq = 0
         self._write_lock = threading.Lock()
+        self._reader = threading.RLock()  # one reader at a time: a stream, or a request from another thread
         self._estop = threading.Event()
         self._pause = threading.Event()
         self._stop = threading.Event()
+        self._wake = threading.Event()
         self._estop_sent_at = None
         self._streaming = False
+        self._discarding = False
+        self._recent = deque(maxlen=NOISE_WINDOW)  # True for each failed attempt
         self.name = self._handshake()
         self.limits, self.max_speed = self._query_limits()
 
+    @property
+    def where(self) -> str:
+        return self.url or "the controller"
+
     # -------------------------------------------------------------- wire
     def _next_seq(self) -> int:
-        self._seq = (self._seq + 1) % 65536
+        self._seq = (self._seq + 1) % (p.SEQ_MAX + 1)
         return self._seq
 
     def _write(self, data: bytes) -> None:
@@ -138,69 +225,151 @@ class Link:
                 self.port.write(data)
                 self.port.flush()
         except Exception as error:  # pyserial and sockets raise several kinds
-            raise HardwareError(f"the link to {self.url or 'the controller'} failed while writing: {error}") from None
+            raise HardwareError(f"the link to {self.where} failed while writing: {error}") from None
 
     def _read_frame(self, deadline: float):
-        """The next frame before ``deadline``: a Frame, "damaged" for a line that does not parse, or None."""
+        """The next frame before ``deadline``: a Frame, "damaged" for a line that does not parse, or None.
+
+        Reads at most one frame's length at a time, so a controller that floods
+        the line without newlines costs bounded memory; such a line is skipped.
+        """
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 return None
-            self.port.timeout = remaining
             try:
-                line = self.port.read_until(b"\n")
+                self.port.timeout = remaining
+                line = self.port.read_until(b"\n", p.MAX_FRAME)
             except Exception as error:
-                raise HardwareError(f"the link to {self.url or 'the controller'} was lost: {error}") from None
+                raise HardwareError(f"the link to {self.where} was lost: {error}") from None
             if not line:
                 return None
             if not line.endswith(b"\n"):
-                continue  # a partial line at the deadline
+                if len(line) >= p.MAX_FRAME:
+                    self._discarding = True  # too long a line: skip it up to its newline
+                continue  # else a partial line at the deadline
+            if self._discarding:
+                self._discarding = False
+                continue
             try:
                 return p.decode(line)
             except p.ProtocolError:
                 return "damaged"
 
-    def request(self, kind: str, *fields, expect: tuple = None, attempts: int | None = None):
-        """Send one request and wait for its reply, sending it again on silence or damage."""
-        expect = expect or (kind,)
-        for attempt in range(attempts or self.retries):
-            seq = self._next_seq()
-            self._write(p.encode(seq, kind, *fields))
-            deadline = time.monotonic() + self.timeout
-            while True:
-                frame = self._read_frame(deadline)
-                if frame is None or frame == "damaged":
-                    break  # silence or noise: send again
-                if frame.seq != seq:
-                    continue  # a late reply to an earlier attempt
-                if frame.type == "NAK" and frame.fields[1:2] == ("checksum",):
-                    break  # our frame was damaged on the way: send again
-                if frame.type in expect or frame.type == "NAK":
-                    return frame, attempt
-        raise HardwareError(f"no answer to {kind} from {self.url or 'the controller'} after {attempts or self.retries} "
-                            "attempts: is it connected and powered?")
+    def _attempt_failed(self, failed: bool, what: str, run=None) -> None:
+        self._recent.append(failed)
+        if failed and len(self._recent) == NOISE_WINDOW and sum(self._recent) >= NOISE_FAILURES:
+            self._recent.clear()
+            last = None if run is None else run.last_acknowledged
+            raise HardwareError(f"the line to {self.where} is too noisy for the protocol: {NOISE_FAILURES} or more "
+                                f"of the last {NOISE_WINDOW} frames were lost or damaged (during {what}); "
+                                "check the cable, the baud rate and the ground", last_acknowledged=last)
+
+    def request(self, kind: str, *fields, parse=None, attempts: int | None = None):
+        """Send one request and return ``parse(reply)`` (the reply frame by default).
+
+        Sends again on silence, on damage and on ``NAK,checksum``; any other
+        ``NAK`` is a refusal and raises ``HardwareError`` at once, naming it.
+        A reply with a good checksum but bad content is treated as damage; if
+        every attempt fails, the error says whether the line was silent or noisy.
+        """
+        parse = parse or (lambda frame: frame)
+        attempts = attempts or self.retries
+        if not self._reader.acquire(timeout=max(2.0, 4 * self.timeout)):
+            raise HardwareError(f"cannot send {kind}: a stream is using the link to {self.where}; stop it first")
+        try:
+            damaged = silent = 0
+            malformed = None
+            for attempt in range(attempts):
+                seq = self._next_seq()
+                self._write(p.encode(seq, kind, *fields))
+                deadline = time.monotonic() + self.timeout
+                while True:
+                    frame = self._read_frame(deadline)
+                    if frame is None:
+                        silent += 1
+                        break
+                    if frame == "damaged":
+                        damaged += 1
+                        break
+                    if frame.seq != seq:
+                        continue  # a late reply to an earlier attempt, or noise that passed the CRC
+                    try:
+                        if frame.type == "NAK":
+                            reason = _parse_nak(frame)
+                            if reason == "checksum":
+                                damaged += 1
+                                break  # our frame was damaged on the way: send again
+                            self._refused(kind, reason)
+                        if frame.type != kind:
+                            raise _Malformed(f"{frame.type} in reply to {kind}")
+                        value = parse(frame)
+                    except _Malformed as error:
+                        malformed = str(error)
+                        damaged += 1
+                        break
+                    self._attempt_failed(False, kind)
+                    return value
+                self._attempt_failed(True, kind)
+        finally:
+            self._reader.release()
+        if malformed is not None and silent == 0:
+            raise HardwareError(f"{self.where} answered {kind} {attempts} times with content that breaks the protocol "
+                                f"(last: {malformed}): is it a cylplan protocol {p.VERSION} controller?")
+        if damaged:
+            raise HardwareError(f"no intact answer to {kind} from {self.where} in {attempts} attempts ({damaged} "
+                                f"damaged, {silent} silent): the line is too noisy for the protocol"
+                                + (f" (last bad reply: {malformed})" if malformed else ""))
+        raise HardwareError(f"no answer to {kind} from {self.where} after {attempts} attempts: "
+                            "is it connected and powered?")
+
+    def _refused(self, kind: str, reason: str, last=None):
+        if reason == "busy":
+            raise HardwareError(f"{self.where} refused {kind} (busy): another host is in control of its stream; "
+                                "close that link or wait for its idle timeout", last_acknowledged=last)
+        raise HardwareError(f"{self.where} refused {kind} ({reason})", last_acknowledged=last)
 
     # ------------------------------------------------------- handshake
     def _handshake(self) -> str:
-        frame, _ = self.request("HEL", p.VERSION, attempts=20)
-        if frame.type != "HEL" or int(frame.fields[0]) != p.VERSION:
-            raise HardwareError(f"the controller speaks protocol {frame.fields[:1]}, this host version {p.VERSION}")
-        return frame.fields[1] if len(frame.fields) > 1 else "controller"
+        def parse(frame):
+            if len(frame.fields) != 2 or not p.is_text(frame.fields[1]):
+                raise _Malformed(f"HEL with fields {list(frame.fields)[:3]}, expected <version>,<name>")
+            try:
+                return p.parse_int(frame.fields[0]), frame.fields[1]
+            except p.ProtocolError as error:
+                raise _Malformed(f"HEL: {error}") from None
+
+        version, name = self.request("HEL", p.VERSION, parse=parse, attempts=max(20, self.retries))
+        if version != p.VERSION:
+            raise HardwareError(f"{self.where} speaks protocol version {version}, this host version {p.VERSION}")
+        return name
 
     def _query_limits(self):
-        frame, _ = self.request("LIM")
-        v = frame.ints()
-        lows = p.joints_from_wire(v[0:8:2])
-        highs = p.joints_from_wire(v[1:8:2])
-        device = np.column_stack([lows, highs])
+        v = self.request("LIM", parse=lambda frame: _ints(frame, 12))
+        device = np.column_stack([p.joints_from_wire(v[0:8:2]), p.joints_from_wire(v[1:8:2])])
+        speed = np.array(p.joints_from_wire(v[8:12]))
+        for j, name in enumerate(JOINT_NAMES):
+            if not device[j, 0] < device[j, 1]:
+                raise HardwareError(f"{self.where} reports {name} limits {v[2 * j]}..{v[2 * j + 1]}: the low one must "
+                                    "be below the high one")
+            if not speed[j] > 0:
+                raise HardwareError(f"{self.where} reports a {name} speed limit of {v[8 + j]}: it must be > 0")
         ours = self.arm.limits
         limits = np.column_stack([np.maximum(device[:, 0], ours[:, 0]), np.minimum(device[:, 1], ours[:, 1])])
-        return limits, np.array(p.joints_from_wire(v[8:12]))
+        if np.any(limits[:, 0] >= limits[:, 1]):
+            j = int(np.argmax(limits[:, 0] >= limits[:, 1]))
+            raise HardwareError(f"{self.where}'s {JOINT_NAMES[j]} limits do not overlap this arm's")
+        return limits, speed
 
     # ------------------------------------------------------------ status
     def status(self) -> dict:
-        frame, _ = self.request("STA")
-        v = frame.ints()
+        def parse(frame):
+            v = _ints(frame, 6)
+            if v[0] not in (0, 1, 2) or v[1] < -1:
+                raise _Malformed(f"STA state {v[0]}, last {v[1]}")
+            return v
+
+        v = self.request("STA", parse=parse)
         return {"state": ("idle", "moving", "estopped")[v[0]], "last": v[1], "measured": p.joints_from_wire(v[2:6])}
 
     def estopped_on_device(self) -> bool:
@@ -208,6 +377,8 @@ class Link:
 
     def approach(self, q_target, rate_hz: float = 50.0, speed_fraction: float = 0.5, progress=None) -> StreamRun:
         """Move slowly from where the encoders say the arm is to ``q_target`` (before streaming a plan)."""
+        rate_hz = check_rate(rate_hz)
+        speed_fraction = check_number("speed_fraction", speed_fraction, 0.01, 1.0)
         current = np.array(self.status()["measured"])
         target = np.asarray(q_target, dtype=float)
         step_time = np.abs(target - current) / (self.max_speed * speed_fraction)
@@ -216,63 +387,104 @@ class Link:
         check_stream(np.vstack([current, ramp]), self.limits, self.max_speed, rate_hz)
         return self.stream(ramp, rate_hz=rate_hz, progress=progress)
 
+    def _last_of(self, frame) -> int:
+        v = _ints(frame, 1)
+        if v[0] < -1:
+            raise _Malformed(f"{frame.type} last {v[0]}")
+        return v[0]
+
     def estop(self) -> None:
-        """Emergency stop, now, from any thread: the controller stops and refuses sets until ``resume``."""
+        """Emergency stop, now, from any thread: the controller stops and refuses sets until ``clear_estop``.
+
+        The EST frame is written at once, even while a set is in flight; then
+        it is confirmed (sent again until answered), by this thread or, during
+        a stream, by the streaming thread before ``stream`` returns.
+        """
         self._estop.set()
+        self._wake.set()
         self._estop_sent_at = time.monotonic()
         self._write(p.encode(self._next_seq(), "EST"))
-        if not self._streaming:
-            self.request("EST")
+        if self._reader.acquire(blocking=False):
+            try:
+                if not self._streaming:
+                    self.request("EST", parse=self._last_of)
+            finally:
+                self._reader.release()
 
     def clear_estop(self) -> None:
-        """Clear an e-stop on the controller (RES); the stream must then be started again."""
+        """Clear an e-stop on the controller (RES); the stream must then be started again or resumed."""
+        self.request("RES", parse=self._last_of)
         self._estop.clear()
-        self.request("RES")
 
     def pause(self) -> None:
+        """Hold the stream before its next set (the set in flight completes)."""
         self._pause.set()
+        self._wake.set()
 
     def resume(self) -> None:
         """Continue a paused stream."""
         self._pause.clear()
+        self._wake.set()
 
     def stop(self) -> None:
-        """Stop the stream after the set in flight (no e-stop: the arm settles on that set)."""
+        """Stop the stream before its next set (no e-stop: the arm settles on the last set)."""
         self._stop.set()
+        self._wake.set()
+
+    def _halted(self) -> bool:
+        return self._stop.is_set() or self._estop.is_set()
+
+    def _wait_until(self, due: float) -> None:
+        """Sleep until ``due`` or until stop/e-stop, whichever comes first."""
+        while not self._halted():
+            remaining = due - time.monotonic()
+            if remaining <= 0:
+                return
+            self._wake.wait(min(remaining, 0.05))
+            self._wake.clear()
 
     # ------------------------------------------------------------ stream
     def stream(self, joints, rate_hz: float = 50.0, start: int = 0, progress=None, run: StreamRun | None = None) -> StreamRun:
         """Send joint sets ``joints[start:]`` in order at ``rate_hz``, each acknowledged before the next.
 
-        Blocks until done. Checks every set against the limits and the joint
-        speeds first and raises ``HardwareError`` without sending anything if
-        one fails. A lost link raises ``HardwareError`` whose
+        Blocks until done; one stream at a time per link. Checks every set
+        against the limits and the joint speeds first and raises
+        ``HardwareError`` without sending anything if one fails. ``stop``,
+        ``pause`` and ``estop`` from another thread take effect before the
+        next set. A lost link raises ``HardwareError`` whose
         ``last_acknowledged`` says where to resume: ``stream(joints, start=e.last_acknowledged + 1)``.
         """
+        rate_hz = check_rate(rate_hz)
         q = check_stream(joints, self.limits, self.max_speed, rate_hz)
+        start = check_number("start", start, 0, max(0, len(q)), int)
+        if not self._reader.acquire(blocking=False):
+            raise HardwareError("a stream is already running on this link: one stream at a time")
+        try:
+            return self._stream(q, rate_hz, start, progress, run)
+        finally:
+            self._reader.release()
+
+    def _stream(self, q, rate_hz, start, progress, run) -> StreamRun:
         run = run or StreamRun(start=start)
+        run.status = "running"
         run.began = run.began or time.monotonic()
         self._stop.clear()
-        start = self._begin(q, start, run)
-        bar = _progress(progress, len(q) - start)
         if self.estopped_on_device():
             raise HardwareError("the controller is e-stopped: call link.clear_estop() first", run.last_acknowledged)
+        self._estop.clear()
+        start = self._begin(q, start, run)
+        bar = _progress(progress, len(q) - start)
         self._streaming = True
         began = time.monotonic()
         try:
             for k in range(start, len(q)):
-                if self._estop.is_set():
-                    run.status = "estopped"
-                    return run
-                while self._pause.is_set() and not (self._stop.is_set() or self._estop.is_set()):
-                    time.sleep(0.01)
-                if self._stop.is_set():
-                    run.status = "stopped"
-                    return run
-                due = began + (k - start) / rate_hz
-                delay = due - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
+                while self._pause.is_set() and not self._halted():
+                    self._wake.wait(0.05)
+                    self._wake.clear()
+                    began = time.monotonic() - (k - start) / rate_hz  # the schedule restarts after a pause
+                self._wait_until(began + (k - start) / rate_hz)
+                if self._halted():
+                    break
                 try:
                     self._send_set(k, q[k], run)
                 except HardwareError as error:
@@ -282,9 +494,17 @@ class Link:
                                         f"stream(joints, start={run.last_acknowledged + 1})",
                                         last_acknowledged=run.last_acknowledged) from None
                 if run.status == "estopped":
-                    return run
+                    break
                 bar(k - start + 1)
-            run.status = "completed"
+            else:
+                run.status = "completed"
+                return run
+            if self._estop.is_set() or run.status == "estopped":
+                run.status = "estopped"
+                self._streaming = False
+                self.request("EST", parse=self._last_of)  # make sure the controller heard it
+            else:
+                run.status = "stopped"
             return run
         finally:
             self._streaming = False
@@ -293,10 +513,14 @@ class Link:
     def _begin(self, q: np.ndarray, start: int, run: StreamRun) -> int:
         """Open a new stream (start 0), or resume one after the controller's own last set."""
         if start == 0:
-            self.request("BEG")
+            def parse(frame):
+                if _ints(frame, 1) != [-1]:
+                    raise _Malformed(f"BEG,{frame.fields[0]}: a new stream's last index is -1")
+            self.request("BEG", parse=parse)
+            run.last_acknowledged = -1
             return 0
         last = self.status()["last"]
-        if last < start - 1:
+        if last < start - 1 or last >= len(q):
             raise HardwareError(f"cannot resume at set {start}: the controller's last set is {last}; "
                                 "start the stream again from 0", last_acknowledged=last)
         run.last_acknowledged = max(run.last_acknowledged, last)
@@ -304,7 +528,11 @@ class Link:
 
     def _send_set(self, k: int, q_k: np.ndarray, run: StreamRun) -> None:
         wire = p.joints_to_wire(q_k)
+        damaged = silent = 0
+        malformed = None
         for attempt in range(self.retries):
+            if self._halted():
+                return  # stop or e-stop while this set was being resent: the caller reports it
             if attempt:
                 run.retries += 1
             seq = self._next_seq()
@@ -312,29 +540,47 @@ class Link:
             deadline = time.monotonic() + self.timeout
             while True:
                 frame = self._read_frame(deadline)
-                if frame is None or frame == "damaged":
+                if frame is None:
+                    silent += 1
                     break
-                if frame.type == "EST":
+                if frame == "damaged":
+                    damaged += 1
+                    break
+                if frame.type == "EST" and self._estop.is_set():
                     run.status = "estopped"
                     return
                 if frame.seq != seq:
                     continue  # a late reply to an earlier attempt
-                if frame.type == "ACK" and int(frame.fields[0]) == k:
-                    run.last_acknowledged = k
-                    run.log.append((k, q_k.copy(), np.array(p.joints_from_wire(frame.fields[1:5])),
-                                    time.monotonic() - run.began))
-                    return
-                if frame.type == "NAK":
-                    reason = frame.fields[1] if len(frame.fields) > 1 else "?"
-                    if reason == "estop":
-                        run.status = "estopped"
+                try:
+                    if frame.type == "ACK":
+                        v = _ints(frame, 5)
+                        if v[0] != k:
+                            raise _Malformed(f"ACK of set {v[0]} in reply to set {k}")
+                        self._attempt_failed(False, f"set {k}", run)
+                        run.last_acknowledged = k
+                        run.log.append((k, q_k.copy(), np.array(p.joints_from_wire(v[1:5])),
+                                        time.monotonic() - run.began))
                         return
-                    if reason == "checksum":
-                        break  # damaged on the way: send again at once
-                    raise HardwareError(f"the controller refused set {k} ({reason}); stream stopped",
-                                        last_acknowledged=run.last_acknowledged)
-        raise HardwareError(f"the controller stopped answering at set {k}; last acknowledged set: "
-                            f"{run.last_acknowledged}. Resume with stream(joints, start={run.last_acknowledged + 1})",
+                    if frame.type == "NAK":
+                        reason = _parse_nak(frame)
+                        if reason == "estop":
+                            run.status = "estopped"
+                            return
+                        if reason == "checksum":
+                            damaged += 1
+                            break  # damaged on the way: send again at once
+                        self._refused(f"set {k}", reason, run.last_acknowledged)
+                    raise _Malformed(f"{frame.type} in reply to SET")
+                except _Malformed as error:
+                    malformed = str(error)
+                    damaged += 1
+                    break
+            self._attempt_failed(True, f"set {k}", run)
+        why = ("the line is too noisy for the protocol" if damaged else "the controller stopped answering")
+        detail = f" (last bad reply: {malformed})" if malformed else ""
+        raise HardwareError(f"{why} at set {k} ({damaged} damaged, {silent} silent in {self.retries} attempts){detail}; "
+                            f"last acknowledged set: {run.last_acknowledged}. Resume with "
+                            f"stream(joints, start={run.last_acknowledged + 1})",
                             last_acknowledged=run.last_acknowledged)
 
     # ------------------------------------------------------------- close
@@ -342,9 +588,7 @@ class Link:
         try:
             self.port.close()
         finally:
-            if self.emulator is not None and self.emulator.poll() is None:
-                self.emulator.terminate()
-                self.emulator.wait(timeout=10)
+            stop_emulator(self.emulator)
 
     def __enter__(self):
         return self
@@ -384,41 +628,158 @@ def _progress(progress, total: int):
     return text
 
 
+def _emulator_options():
+    from .emulator import OPTIONS
+
+    return OPTIONS
+
+
+#: What ``cylplan://emulator?...`` accepts: these names (typed and bounded as the emulator's
+#: options, see ``python -m cylplan emulator --help``) and ``transport=tcp|pty``. Nothing else:
+#: no file, no port.
+EMULATOR_URL_OPTIONS = ("tau", "max_speed_deg", "max_speed_mm", "latency", "drop", "corrupt", "stall_after",
+                        "stall_seconds", "disconnect_after", "seed", "idle_timeout", "max_clients", "transport")
+
+
+def check_emulator_options(options: dict | None) -> dict:
+    """The emulator's options, each checked against its type and range (HardwareSettingError otherwise)."""
+    table = _emulator_options()
+    checked = {}
+    for name, value in (options or {}).items():
+        key = str(name).replace("-", "_")
+        if key not in table:
+            raise HardwareSettingError(f"emulator option {name!r}", value,
+                                       f"is not one of {', '.join(table)}")
+        kind, low, high, _default, _help = table[key]
+        if isinstance(value, str):
+            try:
+                value = kind(value)
+            except ValueError:
+                raise HardwareSettingError(f"emulator option {key}", value,
+                                           f"must be {'a number' if kind is float else 'an integer'} "
+                                           f"in [{low:g}, {high:g}]") from None
+        checked[key] = check_number(f"emulator option {key}", value, low, high, kind)
+    return checked
+
+
+def parse_emulator_url(url: str) -> tuple[dict, str]:
+    """``cylplan://emulator?k=v&...`` -> (checked options, transport); HardwareSettingError for anything else."""
+    parts = urllib.parse.urlsplit(url)
+    if parts.scheme != "cylplan" or parts.netloc != "emulator" or parts.path not in ("", "/") or parts.fragment:
+        raise HardwareSettingError("url", url, "must be cylplan://emulator[?option=value&...]")
+    try:
+        pairs = urllib.parse.parse_qsl(parts.query, keep_blank_values=True, strict_parsing=bool(parts.query),
+                                       max_num_fields=len(EMULATOR_URL_OPTIONS))
+    except ValueError as error:
+        raise HardwareSettingError("url", url, f"has a malformed query ({error})") from None
+    options, transport, seen = {}, "tcp", set()
+    for key, value in pairs:
+        if key not in EMULATOR_URL_OPTIONS:
+            raise HardwareSettingError(f"cylplan://emulator option {key!r}", value,
+                                       f"is not one of {', '.join(EMULATOR_URL_OPTIONS)} (no file, no port)")
+        if key in seen:
+            raise HardwareSettingError(f"cylplan://emulator option {key!r}", value, "is given twice")
+        seen.add(key)
+        if key == "transport":
+            if value not in ("tcp", "pty"):
+                raise HardwareSettingError("cylplan://emulator option 'transport'", value, "must be tcp or pty")
+            transport = value
+        else:
+            options[key] = value
+    return check_emulator_options(options), transport
+
+
+def _check_port_url(url: str) -> str:
+    """A serial device path or ``socket://host:port``; other pyserial schemes (spy://, hwgrep://, ...) are refused."""
+    if not isinstance(url, str) or not url or len(url) > 1024 or any(ord(c) < 32 for c in url):
+        raise HardwareSettingError("url", url, "must be a serial port (/dev/ttyUSB0, COM3), socket://host:port "
+                                   "or cylplan://emulator")
+    if "://" not in url:
+        return url  # a device path: opening it is pyserial's job
+    parts = urllib.parse.urlsplit(url)
+    if parts.scheme != "socket":
+        raise HardwareSettingError("url", url, "must be a serial port, socket://host:port or cylplan://emulator "
+                                   f"(scheme {parts.scheme!r} is not supported)")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None or not 1 <= port <= 65535 or parts.path not in ("", "/") \
+            or parts.query or parts.fragment:
+        raise HardwareSettingError("url", url, "must be socket://host:port with a port in 1-65535 and nothing after it")
+    return url
+
+
 def connect(url: str, *, arm: Arm | None = None, timeout: float = 0.05, retries: int = 30, baudrate: int = 115200) -> Link:
     """Open a link: ``/dev/ttyUSB0``, ``socket://host:port``, or ``cylplan://emulator[?option=value&…]``."""
     import serial
 
+    timeout = check_number("timeout", timeout, 0.001, 10.0)
+    retries = check_number("retries", retries, 1, 1000, int)
+    baudrate = check_number("baudrate", baudrate, 50, 10_000_000, int)
     emulator = None
-    target = url
-    if url.startswith("cylplan://emulator"):
-        options = urllib.parse.parse_qs(urllib.parse.urlparse(url).query)
-        emulator, target = start_emulator({k: v[-1] for k, v in options.items()})
+    if isinstance(url, str) and url.startswith("cylplan:"):
+        options, transport = parse_emulator_url(url)
+        emulator, target = start_emulator(options, transport=transport)
+    else:
+        target = _check_port_url(url)
     try:
         port = serial.serial_for_url(target, baudrate=baudrate, timeout=timeout)
     except (serial.SerialException, ValueError, OSError) as error:
-        if emulator is not None:
-            emulator.terminate()
+        stop_emulator(emulator)
         raise HardwareError(f"cannot open {url}: {error}") from None
     try:
         return Link(port, arm=arm, timeout=timeout, retries=retries, emulator=emulator, url=url)
-    except HardwareError:
+    except BaseException:
         port.close()
-        if emulator is not None:
-            emulator.terminate()
+        stop_emulator(emulator)
         raise
 
 
-def start_emulator(options: dict | None = None, transport: str = "tcp") -> tuple[subprocess.Popen, str]:
-    """Start ``python -m cylplan emulator`` (TCP on 127.0.0.1, or a pty); returns the process and a pyserial URL."""
-    command = [sys.executable, "-u", "-m", "cylplan", "emulator"]
+def stop_emulator(process: subprocess.Popen | None) -> None:
+    """Terminate an emulator started by ``start_emulator`` (and close its lifeline pipe)."""
+    if process is None:
+        return
+    try:
+        if process.stdin is not None:
+            process.stdin.close()
+    except OSError:
+        pass
+    if process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(timeout=10)
+    if process.stdout is not None:
+        process.stdout.close()
+
+
+def start_emulator(options: dict | None = None, transport: str = "tcp", *, log=None,
+                   timeout: float = 30.0) -> tuple[subprocess.Popen, str]:
+    """Start ``python -m cylplan emulator`` (TCP on 127.0.0.1, or a pty); returns the process and a pyserial URL.
+
+    ``options`` are checked (``check_emulator_options``). ``log`` (a path, from
+    Python only, never from a URL) makes the emulator append each executed set
+    and e-stop to that file. The emulator exits as soon as this process is gone,
+    however it ends and whichever thread started it: it watches this process's
+    pid and reads a pipe from it until end of file.
+    """
+    if transport not in ("tcp", "pty"):
+        raise HardwareSettingError("transport", transport, "must be 'tcp' or 'pty'")
+    command = [sys.executable, "-u", "-m", "cylplan", "emulator", "--parent-pid", str(os.getpid())]
     command += ["--tcp", "0"] if transport == "tcp" else ["--pty"]
-    for key, value in (options or {}).items():
-        command += [f"--{key.replace('_', '-')}", str(value)]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
-    line = process.stdout.readline().strip()
+    for key, value in check_emulator_options(options).items():
+        command += [f"--{key.replace('_', '-')}", repr(value) if isinstance(value, float) else str(value)]
+    if log is not None:
+        command += ["--log", os.fspath(log)]
+    process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    ready, _, _ = select.select([process.stdout], [], [], timeout)
+    line = process.stdout.readline().strip() if ready else ""
     if line.startswith("listening on "):
         return process, "socket://" + line.removeprefix("listening on ")
     if line.startswith("pty "):
         return process, line.removeprefix("pty ")
-    process.terminate()
-    raise HardwareError(f"the emulator did not start (it said {line!r})")
+    stop_emulator(process)
+    raise HardwareError(f"the emulator did not start within {timeout:g} s (it said {line!r})")
