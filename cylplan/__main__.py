@@ -1,45 +1,84 @@
 """Command line: ``python -m cylplan plan|verify|demo|emulator|examples``.
 
 Bad input prints the typed error's message (which names the field and the
-fix) and exits with code 2, without a traceback.
+fix) on one line and exits with code 2, without a traceback. Whatever the
+command prints from its input (scene names, file names, error values) goes
+through ``clean``: control characters, escapes and lone surrogates are
+written as backslash escapes, so a name cannot fake a line or colour the
+terminal. ``verify`` exits 0 only for a safe path joining the scene's start
+to its goal, 1 otherwise, and its first line says which.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import sys
+import unicodedata
 
-from .errors import FieldError, OutOfWorkspace
+from .errors import CylplanError
 from .planner import Plan, PlannerParams, plan
-from .scene import Scene
+from .scene import Scene, check_output_path, write_text_file
 from .verify import verify
 
 EXIT_BAD_INPUT = 2
 EXIT_NOT_REACHED = 1
 
 
+def clean(text, limit: int = 2000) -> str:
+    """``text`` safe to print on one terminal line.
+
+    Control characters (ANSI escapes, newlines), format characters
+    (bidirectional overrides), line separators, private and unassigned code
+    points and lone surrogates are written as backslash escapes; what the
+    terminal's encoding cannot show too. Longer than ``limit``: shortened.
+    """
+    text = str(text)
+    if len(text) > limit:
+        text = text[: limit - 61] + "…" + text[-60:]
+    out = []
+    for ch in text:
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            code = ord(ch)
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}")
+        else:
+            out.append(ch)
+    result = "".join(out)
+    encoding = getattr(sys.stdout, "encoding", None) or "utf-8"
+    try:
+        return result.encode(encoding, "backslashreplace").decode(encoding, "replace")
+    except LookupError:
+        return result.encode("ascii", "backslashreplace").decode("ascii")
+
+
+def say(*parts, file=None) -> None:
+    """Print one line of user-influenced text, cleaned."""
+    print(clean(" ".join(str(p) for p in parts)), file=file or sys.stdout)
+
+
 def _load_scene(path: str) -> Scene:
-    path_obj = pathlib.Path(path)
-    if not path_obj.exists() and path in Scene.examples():
+    if path in Scene.examples() and not os.path.lexists(path):
         return Scene.example(path)
-    return Scene.load(path_obj)
+    return Scene.load(path)
 
 
 def cmd_plan(args) -> int:
+    if args.out:
+        check_output_path(args.out, "--out")  # refused before planning, and checked again when written
     scene = _load_scene(args.scene)
     params = PlannerParams(mode=args.mode)
     result = plan(scene, params=params, seed=args.seed)
     report = verify(result, scene)
-    print(f"{scene.name or args.scene}: {result.status.value} in {result.steps} steps, "
-          f"{len(result.points)} points, {len(result.virtual_goals)} virtual goal(s), "
-          f"path {result.length:.1f} mm; verify: {'clean' if report.ok else 'PROBLEMS FOUND'}")
+    say(f"{scene.name or args.scene}: {result.status.value} in {result.steps} steps, "
+        f"{len(result.points)} points, {len(result.virtual_goals)} virtual goal(s), "
+        f"path {result.length:.1f} mm; verify: {'clean' if report.ok else report.verdict}")
     if result.message:
-        print(f"  {result.message}")
+        say(f"  {result.message}")
     if args.out:
-        result.save(args.out)
-        print(f"  wrote {args.out}")
+        write_text_file(args.out, result.dumps(), "--out")
+        say(f"  wrote {args.out}")
     return 0 if result.reached else EXIT_NOT_REACHED
 
 
@@ -47,9 +86,10 @@ def cmd_verify(args) -> int:
     scene = _load_scene(args.scene)
     result = Plan.load(args.plan)
     report = verify(result, scene)
-    print(report.summary())
+    for line in report.summary().splitlines():
+        say(line)
     if args.json:
-        print(json.dumps(report.to_dict()))
+        say(json.dumps(report.to_dict()))
     return 0 if report.ok else EXIT_NOT_REACHED
 
 
@@ -87,12 +127,20 @@ def cmd_demo(args) -> int:
 def cmd_examples(args) -> int:
     for name in Scene.examples():
         scene = Scene.example(name)
-        print(f"{name}: {scene.description}")
+        say(f"{name}: {scene.description}")
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line (no usage block) and exit 2."""
+
+    def error(self, message):
+        say(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m cylplan", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="python -m cylplan", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a path for a scene file (or a shipped example's name)")
     p.add_argument("scene")
@@ -125,9 +173,15 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (FieldError, OutOfWorkspace) as error:
-        print(f"error: {error}", file=sys.stderr)
+    except (CylplanError, OSError) as error:  # every typed error; OSError: demo's folder, a closed stdout
+        say(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except (RecursionError, MemoryError) as error:
+        say(f"error: the input is too large or too deeply nested ({type(error).__name__})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        say("error: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

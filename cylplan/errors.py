@@ -42,3 +42,7 @@ class HardwareError(CylplanError, RuntimeError):
     def __init__(self, message: str, last_acknowledged: int | None = None):
         self.last_acknowledged = last_acknowledged
         super().__init__(message)
+
+
+class PathError(FieldError):
+    """A file path cylplan will not write (or read): ``field`` names the argument, e.g. ``--out``."""

@@ -52,7 +52,7 @@ from .collision import Body, Joints, Row, Vec3, distance3, hypot2
 from .errors import FieldError, ParameterError
 from .joints import exact_joint_solve
 from .obstacles import contains
-from .scene import Scene
+from .scene import Scene, json_problem, parse_json, read_text_file, short_path, write_text_file
 from .units import to_radians
 
 
@@ -65,6 +65,42 @@ class Status(str, Enum):
     NO_VIRTUAL_GOAL = "no_virtual_goal"  # the line leaves W and no proper virtual goal exists
     STEP_LIMIT = "step_limit"            # max_steps taken without reaching the goal
     COLLIDED = "collided"                # paper mode only: its path runs through an obstacle
+
+
+#: (smallest, largest) value of each parameter: every run ends, in bounded time and memory, whatever is chosen.
+#: Lengths in mm. A parameter's default always lies well inside.
+PARAMETER_BOUNDS: Final = {
+    "rho": (0.0, 10_000.0), "alpha_near": (0.05, 1000.0), "alpha_far": (0.05, 1000.0), "k_rep": (0.0, 1e6),
+    "ee_margin": (0.0, 1000.0), "arm_margin": (0.0, 1000.0), "arm_margin_z": (0.0, 1000.0),
+    "q2_step": (0.05, 1000.0), "cone_half_angle": (0.0, math.pi), "max_steps": (1, 100_000),
+    "stall_window": (1, 100_000), "max_escapes": (0, 1000), "sweep_spacing": (0.1, 100.0),
+    "sweep_margin": (0.0, 1000.0), "vg_t_step": (1e-4, 1.0), "vg_random_tries": (1, 1000),
+    "paper_q2_tries": (1, 10_000),
+}
+#: Largest number of q2 heights the lift search may try (q2's range / q2_step).
+MAX_Q2_TRIES: Final = 2000
+#: Largest number of virtual-goal candidates × obstacles measured at once.
+MAX_VG_ELEMENTS: Final = 5_000_000
+#: Seeds: whole numbers in [0, MAX_SEED].
+MAX_SEED: Final = 2**128 - 1
+
+
+def _shown(value: object) -> object:
+    """A value fit for an error message: huge integers and long texts shortened."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
+        return f"<integer of {len(str(abs(value))) if value.bit_length() < 14000 else 'thousands of'} digits>"
+    text = repr(value)
+    return value if len(text) <= 80 else text[:80] + "…"
+
+
+def check_seed(seed: object) -> int:
+    """``seed`` as an int, or a ``ParameterError``: a whole number in [0, 2**128 - 1] (numpy takes no negative seed)."""
+    if isinstance(seed, bool) or not hasattr(type(seed), "__index__"):
+        raise ParameterError("seed", _shown(seed), "must be a whole number")
+    value = operator.index(seed)  # type: ignore[arg-type]
+    if not 0 <= value <= MAX_SEED:
+        raise ParameterError("seed", _shown(value), "must lie in [0, 2**128 - 1]")
+    return value
 
 
 @mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
@@ -93,7 +129,7 @@ class PlannerParams:
     paper_q2_tries: int = 100      #: m of eq. (21) in paper mode
 
     def __post_init__(self):
-        if self.mode not in ("corrected", "paper"):
+        if not isinstance(self.mode, str) or self.mode not in ("corrected", "paper"):
             raise ParameterError("mode", self.mode, 'must be "corrected" or "paper"')
         for f in fields(self):
             value = getattr(self, f.name)
@@ -103,12 +139,18 @@ class PlannerParams:
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, value, "must be True or False")
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if f.type in ("int", int):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise ParameterError(f.name, _shown(value), "must be a whole number (a count)")
+            elif isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f.name, _shown(value), "must be a finite number")
+            low, high = PARAMETER_BOUNDS[f.name]
+            if isinstance(value, float) and not math.isfinite(value):
                 raise ParameterError(f.name, value, "must be a finite number")
-            if f.type in ("int", int) and not isinstance(value, int):
-                raise ParameterError(f.name, value, "must be a whole number (a count)")
-            if value < 0 or (value == 0 and f.name not in ("k_rep", "arm_margin", "arm_margin_z", "ee_margin", "max_escapes")):
-                raise ParameterError(f.name, value, "must be > 0" if f.name not in ("k_rep",) else "must be >= 0")
+            if not low <= value <= high:  # ints compared exactly, before any float conversion
+                raise ParameterError(f.name, _shown(value), f"must lie in [{low:g}, {high:g}] (the planner's budget)")
+            if value == 0 and f.name not in ("k_rep", "arm_margin", "arm_margin_z", "ee_margin", "max_escapes"):
+                raise ParameterError(f.name, value, "must be > 0")
         if self.alpha_near > self.alpha_far:
             raise ParameterError("alpha_near", self.alpha_near, f"must not exceed alpha_far ({self.alpha_far})")
         if self.sweep_margin <= self.sweep_spacing / 2:
@@ -127,6 +169,25 @@ class PlannerParams:
     def margins(self) -> tuple[float, float, float]:
         """(F, F_z, F_ee), the order ``collision.body_hits`` takes them."""
         return (self.arm_margin, self.arm_margin_z, self.ee_margin)
+
+    def check_for(self, scene: Scene, arm: Arm) -> None:
+        """The bounds that depend on the arm and the scene: every search the planner runs stays bounded.
+
+        q2's lift search tries at most ``MAX_Q2_TRIES`` heights; the virtual-goal
+        search measures at most ``MAX_VG_ELEMENTS`` candidate–obstacle pairs at
+        once (the default step is always allowed).
+        """
+        q2_range = arm.q2_limits[1] - arm.q2_limits[0]
+        if self.q2_step < q2_range / MAX_Q2_TRIES:
+            raise ParameterError("q2_step", self.q2_step,
+                                 f"must be at least q2's range / {MAX_Q2_TRIES} = {q2_range / MAX_Q2_TRIES:.4g} mm "
+                                 f"for this arm (the lift search tries every multiple)")
+        obstacles = max(1, len(scene.obstacles))
+        smallest = min(0.02, max(PARAMETER_BOUNDS["vg_t_step"][0], obstacles / MAX_VG_ELEMENTS))
+        if self.vg_t_step < smallest:
+            raise ParameterError("vg_t_step", self.vg_t_step,
+                                 f"must be at least {smallest:.4g} with {len(scene.obstacles)} obstacles "
+                                 f"(1/vg_t_step candidates are tested against every obstacle at once)")
 
 
 @mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors
@@ -226,59 +287,116 @@ class Plan:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
-        """A plan from PLAN.json's object; raises ``FieldError`` naming what is missing."""
+        """A plan from PLAN.json's object; every field is checked, and a ``FieldError`` names the one that is wrong.
+
+        ``status``, ``points`` and ``joints`` are required; ``virtual_goals``,
+        ``steps``, ``seconds``, ``mode`` and ``message`` are optional; no other
+        key is allowed. Numbers must be finite (joint values far outside the
+        limits are allowed here: ``verify`` reports them as violations).
+        """
+        if not isinstance(data, dict):
+            raise FieldError("(plan)", _shown(type(data).__name__), "must be a JSON object")
+        for key in data:
+            if key not in _PLAN_KEYS:
+                raise FieldError(str(key)[:60], "(present)", f"is not a PLAN.json key: use one of {sorted(_PLAN_KEYS)}")
         for key in ("status", "points", "joints"):
             if key not in data:
                 raise FieldError(key, None, "is required in PLAN.json")
-        try:
-            status = Status(data["status"])
-        except ValueError:
-            raise FieldError("status", data["status"], f"must be one of {[s.value for s in Status]}") from None
+        raw_status = data["status"]
+        if not isinstance(raw_status, str) or raw_status not in _STATUS_VALUES:
+            raise FieldError("status", _shown(raw_status), f"must be one of {list(_STATUS_VALUES)}")
         points = _array_of_rows(data["points"], 3, "points", "[x, y, z] in mm")
         joints = _array_of_rows(data["joints"], 4, "joints", "[q1 rad, q2 mm, q3 mm, q4 rad]")
         if len(points) != len(joints):
             raise FieldError("joints", len(joints), f"must have one set per point ({len(points)} points)")
-        return cls(status=status, points=points, joints=joints,
-                   virtual_goals=[np.asarray(v, dtype=float) for v in data.get("virtual_goals", [])],
-                   steps=int(data.get("steps", 0)), seconds=float(data.get("seconds", 0.0)),
-                   mode=str(data.get("mode", "corrected")), message=str(data.get("message", "")))
+        goals = _array_of_rows(data.get("virtual_goals", []), 3, "virtual_goals", "[x, y, z] in mm", _MAX_VIRTUAL_GOALS)
+        steps = data.get("steps", 0)
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= _MAX_PLAN_ROWS:
+            raise FieldError("steps", _shown(steps), f"must be a whole number in [0, {_MAX_PLAN_ROWS}]")
+        seconds = data.get("seconds", 0.0)
+        if (isinstance(seconds, bool) or not isinstance(seconds, (int, float))
+                or not 0 <= seconds <= 1e9):  # NaN fails both comparisons
+            raise FieldError("seconds", _shown(seconds), "must be a number of seconds in [0, 1e9]")
+        mode = data.get("mode", "corrected")
+        if not isinstance(mode, str) or mode not in ("corrected", "paper"):
+            raise FieldError("mode", _shown(mode), 'must be "corrected" or "paper"')
+        message = data.get("message", "")
+        if not isinstance(message, str) or len(message) > 10_000:
+            raise FieldError("message", _shown(message), "must be a text of at most 10000 characters")
+        return cls(status=Status(raw_status), points=points, joints=joints, virtual_goals=list(goals),
+                   steps=steps, seconds=float(seconds), mode=mode, message=message)
+
+    def dumps(self) -> str:
+        """PLAN.json's text."""
+        return json.dumps(self.to_dict(), indent=1) + "\n"
 
     def save(self, path) -> pathlib.Path:
-        """Write PLAN.json; the file is replaced whole or not at all."""
-        path = pathlib.Path(path)
-        partial = path.with_name(path.name + ".partial")
-        partial.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
-        partial.replace(path)
-        return path
+        """Write PLAN.json to a regular file (``cylplan.scene.write_text_file``): replaced whole or not at all."""
+        return write_text_file(path, self.dumps(), "path")
 
     @classmethod
     def load(cls, path) -> "Plan":
-        """Read a PLAN.json written by ``save`` or ``python -m cylplan plan --out``."""
+        """Read a PLAN.json written by ``save`` or ``python -m cylplan plan --out``.
+
+        Only a regular file of at most ``MAX_PLAN_BYTES`` is read; integers of
+        more than 40 digits are refused unconverted; any problem is a
+        ``FieldError``.
+        """
+        text = read_text_file(path, MAX_PLAN_BYTES,
+                              lambda rule: FieldError("(plan file)", short_path(path), f"must be a readable PLAN.json: {rule}"))
         try:
-            data = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise FieldError("(plan file)", str(path), f"must be a readable PLAN.json ({error})") from None
+            data = parse_json(text)
+        except ValueError as error:
+            raise FieldError("(plan file)", short_path(path),
+                             f"must be a readable PLAN.json (valid JSON: {json_problem(error)})") from None
         if not isinstance(data, dict):
-            raise FieldError("(plan file)", str(path), "must hold a JSON object")
+            raise FieldError("(plan file)", short_path(path), "must hold a JSON object")
         return cls.from_dict(data)
 
 
-def _array_of_rows(value, width: int, field_name: str, form: str) -> np.ndarray:
-    """A PLAN.json list of rows as an (N, width) float array, or a FieldError saying what is wrong."""
-    try:
-        rows = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise FieldError(field_name, str(value)[:60], f"must be a list of {form} rows of numbers") from None
-    if rows.size == 0:
-        return rows.reshape(0, width)
-    if rows.ndim != 2 or rows.shape[1] != width or not np.isfinite(rows).all():
-        raise FieldError(field_name, f"shape {rows.shape}", f"must be a list of finite {form} rows")
-    return rows
+_PLAN_KEYS: Final = frozenset({"status", "points", "joints", "virtual_goals", "steps", "seconds", "mode", "message"})
+_STATUS_VALUES: Final = tuple(s.value for s in Status)
+#: Largest PLAN.json read, in bytes, and most rows (points, joint sets) accepted.
+MAX_PLAN_BYTES: Final = 64 * 2**20
+_MAX_PLAN_ROWS: Final = 1_000_000
+_MAX_VIRTUAL_GOALS: Final = 10_000
+
+
+def _array_of_rows(value: object, width: int, field_name: str, form: str, max_rows: int = _MAX_PLAN_ROWS) -> np.ndarray:
+    """A PLAN.json list of rows as an (N, width) float array, or a FieldError naming the row and column."""
+    if not isinstance(value, list):
+        raise FieldError(field_name, _shown(type(value).__name__), f"must be a list of {form} rows of numbers")
+    if len(value) > max_rows:
+        raise FieldError(field_name, f"{len(value)} rows", f"must have at most {max_rows} rows")
+    for k, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != width:
+            raise FieldError(f"{field_name}[{k}]", _shown(row if isinstance(row, list) and len(row) < 10 else type(row).__name__),
+                             f"must be a row of {width} numbers {form}")
+        for j, v in enumerate(row):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise FieldError(f"{field_name}[{k}][{j}]", _shown(v), "must be a number")
+            if isinstance(v, int) and abs(v) > 10**15:  # bounded before float() could overflow
+                raise FieldError(f"{field_name}[{k}][{j}]", _shown(v), "must lie within ±1e15")
+            if isinstance(v, float) and not math.isfinite(v):
+                raise FieldError(f"{field_name}[{k}][{j}]", v, "must be a finite number")
+    if not value:
+        return np.zeros((0, width))
+    return np.array(value, dtype=float).reshape(len(value), width)
 
 
 def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: SupportsIndex = 0) -> Plan:
-    """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path."""
-    return _plan(scene, arm or scene.arm, params or PlannerParams(), operator.index(seed), cull=True)
+    """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path.
+
+    Parameters outside their bounds (``PARAMETER_BOUNDS``, ``PlannerParams.check_for``)
+    and seeds outside [0, 2**128 - 1] raise ``ParameterError``.
+    """
+    checked_seed = check_seed(seed)
+    arm = arm or scene.arm
+    params = params or PlannerParams()
+    if not isinstance(params, PlannerParams):
+        raise ParameterError("params", _shown(params), "must be a cylplan.PlannerParams")
+    params.check_for(scene, arm)
+    return _plan(scene, arm, params, checked_seed, cull=True)
 
 
 def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) -> Plan:
@@ -304,7 +422,8 @@ def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None
     params = params or PlannerParams()
     p_h = np.asarray(p_h, dtype=float)
     target = scene.goal if target is None else np.asarray(target, dtype=float)
-    run = _Run(scene, scene.arm, params, operator.index(seed))
+    params.check_for(scene, scene.arm)
+    run = _Run(scene, scene.arm, params, check_seed(seed))
     run._append(_floats(p_h), _floats(scene.arm.ik(p_h)))
     run.steps = 1
     if params.mode == "paper":

@@ -9,14 +9,17 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import pathlib
+import secrets
+import stat
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import obstacles as obs
 from .arm import Arm
-from .errors import OutOfWorkspace, SceneError
+from .errors import FieldError, OutOfWorkspace, PathError, SceneError
 from .obstacles import Cylinder
 from .units import to_radians
 
@@ -26,6 +29,10 @@ SCHEMA = DATA / "scene.schema.json"
 
 #: Largest magnitude any scene number may have, in mm: far beyond any arm, small enough for float maths.
 MAX_COORDINATE = 1e6
+#: Largest scene file read, in bytes (about 150 000 obstacles): a bigger file is refused before it is read.
+MAX_SCENE_BYTES = 16 * 2**20
+#: Integers in a JSON file with more digits than this are not converted at all (see ``_HugeNumber``).
+_MAX_INT_DIGITS = 40
 
 _TOP_KEYS = {"name", "description", "units", "arm", "obstacles", "start", "goal"}
 _ARM_KEYS = {"d1", "a2", "a3", "d4", "q1_limits_deg", "q2_limits", "q3_limits"}
@@ -128,23 +135,18 @@ class Scene:
 
     @classmethod
     def loads(cls, text: str) -> "Scene":
-        """A validated scene from JSON text."""
+        """A validated scene from JSON text (integers of more than 40 digits are refused, never converted)."""
         try:
-            data = json.loads(text)
-        except (json.JSONDecodeError, RecursionError) as error:
-            detail = getattr(error, "msg", "nested too deeply")
-            line = getattr(error, "lineno", "?")
-            raise SceneError("(file)", _short(text), f"must be valid JSON ({detail} at line {line})") from None
+            data = parse_json(text)
+        except ValueError as error:  # json.JSONDecodeError is one
+            raise SceneError("(file)", _short(text), f"must be valid JSON ({json_problem(error)})") from None
         return cls.from_dict(data)
 
     @classmethod
     def load(cls, path) -> "Scene":
-        """Read and validate a scene file."""
-        path = pathlib.Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as error:
-            raise SceneError("(file)", str(path), f"must be a readable UTF-8 JSON file ({error})") from None
+        """Read and validate a scene file: a regular file of at most ``MAX_SCENE_BYTES``, UTF-8 JSON."""
+        text = read_text_file(path, MAX_SCENE_BYTES,
+                              lambda rule: SceneError("(file)", short_path(path), f"must be a readable UTF-8 JSON file: {rule}"))
         return cls.loads(text)
 
     def dumps(self) -> str:
@@ -152,12 +154,8 @@ class Scene:
         return json.dumps(self.to_dict(), indent=2) + "\n"
 
     def save(self, path) -> pathlib.Path:
-        """Write the scene as JSON; the file is replaced whole or not at all."""
-        path = pathlib.Path(path)
-        partial = path.with_name(path.name + ".partial")
-        partial.write_text(self.dumps(), encoding="utf-8")
-        partial.replace(path)
-        return path
+        """Write the scene as JSON to a regular file (see ``write_text_file``): replaced whole or not at all."""
+        return write_text_file(path, self.dumps(), "path")
 
     # --------------------------------------------------------------- examples
     @staticmethod
@@ -173,6 +171,172 @@ class Scene:
         return cls.load(EXAMPLES / f"{name}.json")
 
 
+# ------------------------------------------------------------ files and JSON
+class _HugeNumber:
+    """An integer too long to convert: JSON's ``parse_int`` returns this in its place, and every check refuses it.
+
+    (Python refuses to convert integers of more than 4300 digits, and float()
+    overflows at about 309; neither is a useful answer to a scene file.)
+    """
+
+    def __init__(self, digits: int, sign: str = ""):
+        self.digits, self.sign = digits, sign
+
+    @classmethod
+    def of(cls, value: int) -> "_HugeNumber":
+        return cls(max(1, math.ceil(abs(value).bit_length() * math.log10(2))), "-" if value < 0 else "")
+
+    def __repr__(self) -> str:
+        return f"<{self.sign}integer of about {self.digits} digits>"
+
+
+def _parse_int(text: str):
+    digits = len(text.lstrip("-"))
+    return int(text) if digits <= _MAX_INT_DIGITS else _HugeNumber(digits, "-" if text.startswith("-") else "")
+
+
+def parse_json(text: str):
+    """``json.loads`` for untrusted files: huge integers become ``_HugeNumber``; errors are ``ValueError``."""
+    try:
+        return json.loads(text, parse_int=_parse_int)
+    except RecursionError:
+        raise ValueError("nested too deeply") from None
+
+
+def json_problem(error: ValueError) -> str:
+    """What is wrong with a JSON text, from the error ``parse_json`` raised, in a few words."""
+    if isinstance(error, json.JSONDecodeError):
+        return f"{error.msg} at line {error.lineno} column {error.colno}"
+    return str(error)[:120]
+
+
+def short_path(path) -> str:
+    """A path as text, shortened in the middle when very long (a 5000-character name is one line, not a page)."""
+    text = os.fsdecode(path) if isinstance(path, (str, bytes, os.PathLike)) else repr(path)
+    return text if len(text) <= 200 else text[:120] + "…" + text[-60:]
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISLNK, "a symbolic link"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _reason(error: BaseException) -> str:
+    return getattr(error, "strerror", None) or str(error)[:120] or type(error).__name__
+
+
+def read_text_file(path, limit: int, fail) -> str:
+    """The UTF-8 text of ``path``, which must be a regular file of at most ``limit`` bytes.
+
+    FIFOs, devices (``/dev/zero``), folders and sockets are refused before a
+    byte is read, so nothing blocks or fills memory; a file growing while read
+    stops at ``limit`` + 1 bytes. ``fail(rule)`` makes the error raised.
+    """
+    try:
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            raise fail(f"it is {_kind(info.st_mode)}, and only regular files are read")
+        if info.st_size > limit:
+            raise fail(f"it has {info.st_size} bytes, more than the {limit} read")
+        flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+        fd = os.open(path, flags)  # non-blocking: a FIFO swapped in after the stat cannot make open wait
+    except FieldError:
+        raise
+    except (OSError, ValueError, TypeError) as error:  # ValueError: a NUL in the name; TypeError: not a path
+        raise fail(_reason(error)) from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise fail("it is not a regular file, and only regular files are read")
+        chunks, total = [], 0
+        while total <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+        if total > limit:
+            raise fail(f"it has more than the {limit} bytes read")
+    except OSError as error:
+        raise fail(_reason(error)) from None
+    finally:
+        os.close(fd)
+    try:
+        return b"".join(chunks).decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise fail(f"it is not UTF-8 text ({error.reason} at byte {error.start})") from None
+
+
+def check_output_path(path, field_name: str = "path") -> pathlib.Path:
+    """``path`` as a ``Path`` if ``write_text_file`` may write there, else a ``PathError`` naming ``field_name``.
+
+    Allowed: a new name in an existing folder, or an existing regular file
+    (replaced). Refused: devices, FIFOs, sockets, folders, symbolic links, a
+    missing folder, a name the system cannot take.
+    """
+    try:
+        path = pathlib.Path(path)
+    except TypeError:
+        raise PathError(field_name, _short(path), "must be a file path") from None
+    shown = short_path(path)
+    folder = path.parent
+    try:
+        if path.name in ("", ".", ".."):
+            raise PathError(field_name, shown, "must name a file, not a folder")
+        folder_info = os.stat(folder)
+        if not stat.S_ISDIR(folder_info.st_mode):
+            raise PathError(field_name, shown, f"must be in a folder, but {short_path(folder)} is {_kind(folder_info.st_mode)}")
+        try:
+            info = os.lstat(path)
+        except FileNotFoundError:
+            return path
+        if stat.S_ISLNK(info.st_mode):
+            raise PathError(field_name, shown, "is a symbolic link: give the file itself (a link would be replaced by a file)")
+        if not stat.S_ISREG(info.st_mode):
+            raise PathError(field_name, shown, f"is {_kind(info.st_mode)}: only a regular file or a new name is written")
+    except FieldError:
+        raise
+    except FileNotFoundError as error:
+        raise PathError(field_name, shown, f"must be in an existing folder ({_reason(error)}: {short_path(folder)})") from None
+    except (OSError, ValueError) as error:
+        raise PathError(field_name, shown, f"cannot be written ({_reason(error)})") from None
+    return path
+
+
+def write_text_file(path, text: str, field_name: str = "path") -> pathlib.Path:
+    """Write ``text`` to ``path`` atomically, if ``check_output_path`` allows it.
+
+    The text goes to a hidden temporary file beside the target, which is
+    renamed over it only when complete (a rename replaces a link swapped in
+    meanwhile, never what it points to), and is removed on any failure: no
+    partial file is ever left.
+    """
+    path = check_output_path(path, field_name)
+    partial = path.parent / f".{path.name[:60]}.{secrets.token_hex(6)}.partial"
+    try:
+        fd = os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except OSError as error:
+        raise PathError(field_name, short_path(path), f"cannot be written ({_reason(error)})") from None
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(partial, path)
+    except BaseException as error:
+        try:
+            os.unlink(partial)
+        except OSError:
+            pass
+        if isinstance(error, (OSError, UnicodeEncodeError)):
+            raise PathError(field_name, short_path(path), f"could not be written ({_reason(error)})") from None
+        raise
+    return path
+
+
 # ------------------------------------------------------------------ checks
 def body_touches(arm: Arm, obstacle_array: np.ndarray, p_h, clearance: float = 0.0) -> np.ndarray:
     """(…, N): is the arm body at end-effector point p_h within ``clearance`` of each obstacle?"""
@@ -183,7 +347,10 @@ def body_touches(arm: Arm, obstacle_array: np.ndarray, p_h, clearance: float = 0
 
 
 def _short(value, limit: int = 60):
-    text = repr(value)
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError, OverflowError):  # a 5000-digit int, a structure nested too deep
+        return f"<unprintable {type(value).__name__}>"
     return value if len(text) <= limit else text[:limit] + "…"
 
 
@@ -202,8 +369,13 @@ def _string(value, where: str) -> str:
 
 
 def _number(value, where: str) -> float:
+    bound = f"must lie within ±{MAX_COORDINATE:.0f} mm (scenes are arm-sized)"
+    if isinstance(value, _HugeNumber):
+        raise SceneError(where, value, bound)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SceneError(where, _short(value), "must be a number")
+    if isinstance(value, int) and abs(value) > MAX_COORDINATE:  # bounded before float() could overflow
+        raise SceneError(where, _HugeNumber.of(value), bound)
     value = float(value)
     if not math.isfinite(value):
         raise SceneError(where, value, "must be finite (not NaN or infinity)")

@@ -48,7 +48,7 @@ def test_bad_scene_exits_2_with_the_field_and_no_traceback(tmp_path):
 
 def test_bad_plan_files_exit_2_naming_the_field(tmp_path):
     cases = {
-        '{"status": "reached", "points": [[1, 2]], "joints": []}': "points must be a list of finite",
+        '{"status": "reached", "points": [[1, 2]], "joints": []}': "points[0] must be a row of 3 numbers",
         '{"status": "weird", "points": [], "joints": []}': "status must be one of",
         '{"points": [], "joints": []}': "status is required",
         "nope": "readable PLAN.json",

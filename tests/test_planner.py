@@ -9,6 +9,11 @@ import cylplan
 from cylplan import Status
 
 
+def _safe_but_short(report):
+    """What a plan that ended early walked is safe; it is not complete, and says how far short it is."""
+    return report.safe and not report.complete and not report.ok and report.verdict.startswith("safe, ends")
+
+
 @pytest.fixture(scope="module")
 def plans():
     out = {}
@@ -45,7 +50,7 @@ def test_trap_near_core_stalls_a_plain_field():
     scene = cylplan.Scene.example("trap-near-core")
     result = cylplan.plan(scene, params=cylplan.PlannerParams(escape=False))
     assert result.status is Status.LOCAL_MINIMUM
-    assert cylplan.verify(result, scene).ok  # what it did walk is still clean
+    assert _safe_but_short(cylplan.verify(result, scene))  # what it did walk is still clean
 
 
 def test_paper_mode_collides_where_the_corrected_mode_is_clean(plans):
@@ -119,7 +124,7 @@ def test_step_limit_status():
     scene = cylplan.Scene.example("paper-six-obstacles")
     result = cylplan.plan(scene, params=cylplan.PlannerParams(max_steps=5))
     assert result.status is Status.STEP_LIMIT and result.steps == 5
-    assert cylplan.verify(result, scene).ok
+    assert _safe_but_short(cylplan.verify(result, scene))
 
 
 def test_no_virtual_goal_status():
@@ -137,7 +142,7 @@ def test_arm_blocked_status():
     scene = cylplan.Scene(obstacles=[cylplan.Cylinder(-330, 0, 40, 700)], start=(-450, 150, 300), goal=(-450, -150, 300))
     result = cylplan.plan(scene, params=cylplan.PlannerParams(escape=False))
     assert result.status in (Status.ARM_BLOCKED, Status.LOCAL_MINIMUM)
-    assert cylplan.verify(result, scene).ok
+    assert _safe_but_short(cylplan.verify(result, scene))
 
 
 @pytest.mark.parametrize("field, value", [("rho", -1.0), ("alpha_far", float("nan")), ("mode", "fast"),
