@@ -218,39 +218,7 @@ def test_scene_editor_keeps_the_last_good_scene_on_bad_input(six):
     assert editor.scene.obstacles[0].x != 0.0  # the last valid scene is kept
 
 
-def test_hardware_cell_is_a_dry_run_until_the_box_is_ticked(six, tmp_path):
-    scene, result = six
-    log = tmp_path / "emulator.log"
-    cell = W.HardwareCell(result, f"cylplan://emulator?log={log}", rate_hz=200)
-    try:
-        assert cell.start() is None
-        assert "dry run" in cell.readout.value and cell.run is None
-        assert "set " not in log.read_text()  # nothing was sent
-        cell.workspace_clear.value = True
-        run = cell.start(wait=True)
-        assert run.status == "completed" and run.acknowledged == len(cell.sets)
-        executed = [int(line.split()[1]) for line in log.read_text().splitlines() if line.startswith("set ")]
-        assert executed[-len(cell.sets):] == list(range(len(cell.sets)))
-        assert cell.progress.value == len(cell.sets)
-        fig = cell.figure()
-        assert len(fig.axes) == 4 and all(len(ax.lines) == 2 for ax in fig.axes)
-    finally:
-        cell.close()
-
-
-def test_hardware_cell_refuses_a_set_outside_the_limits(six, tmp_path):
-    scene, result = six
-    bad = cylplan.Plan(result.status, result.points, result.joints.copy())
-    bad.joints[5, 2] = 900.0  # q3 beyond 584.2 mm
-    log = tmp_path / "emulator.log"
-    cell = W.HardwareCell(bad, f"cylplan://emulator?log={log}")
-    try:
-        cell.workspace_clear.value = True
-        assert cell.start(wait=True) is None
-        assert "refused, nothing was sent" in cell.readout.value and "q3" in cell.readout.value
-        assert "set " not in log.read_text()
-    finally:
-        cell.close()
+# The hardware cell's tests are in test_hardware_cell.py (a state machine against the emulator).
 
 
 def test_collision_explorer_opens_where_the_printed_tests_fail():

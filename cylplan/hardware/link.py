@@ -469,6 +469,7 @@ class Link:
         run.status = "running"
         run.began = run.began or time.monotonic()
         self._stop.clear()
+        self._pause.clear()
         if self.estopped_on_device():
             raise HardwareError("the controller is e-stopped: call link.clear_estop() first", run.last_acknowledged)
         self._estop.clear()

@@ -2,40 +2,38 @@
 
 The notebook viewer (``cylplan.viz.widget.Viewer``) is the one that works
 everywhere; this outlet is for a desktop with a browser on the same machine.
-Its server binds 127.0.0.1 only and dies with the process that started it
-(Linux PR_SET_PDEATHSIG), so a killed kernel leaves no orphan holding ports.
+Its server binds 127.0.0.1 only and dies with the process that started it,
+however that process ends and whichever thread started the server: the server
+watches its parent's pid and reads a pipe from it until end of file (the Linux
+parent-death signal would fire when the starting *thread* ends, so it is not
+used). A killed kernel leaves no orphan holding ports.
 """
 
 from __future__ import annotations
 
-import ctypes
+import os
 import re
-import signal
+import select
 import subprocess
 import sys
-
-PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent() -> None:
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except OSError:  # not Linux: the server is still stopped at exit by ``stop``
-        pass
 
 
 class Server:
     """A running loopback meshcat server: ``zmq_url``, ``web_url``, ``stop()``."""
 
     def __init__(self, timeout: float = 20.0):
-        self.process = subprocess.Popen([sys.executable, "-u", "-m", "cylplan.viz._meshcat_server"],
-                                        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                        preexec_fn=_die_with_parent, text=True)
+        self.timeout = timeout
+        # stdin is the lifeline: the server exits when it reads end of file, i.e. when this process is gone.
+        self.process = subprocess.Popen([sys.executable, "-u", "-m", "cylplan.viz._meshcat_server",
+                                         "--parent-pid", str(os.getpid())],
+                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                        text=True)
         self.zmq_url = self._read("zmq_url")
         self.web_url = self._read("web_url")
 
     def _read(self, key: str) -> str:
-        line = self.process.stdout.readline()
+        ready, _, _ = select.select([self.process.stdout], [], [], self.timeout)
+        line = self.process.stdout.readline() if ready else ""
         match = re.match(rf"{key}=(\S+)", line)
         if not match:
             self.stop()
@@ -43,9 +41,17 @@ class Server:
         return match.group(1)
 
     def stop(self) -> None:
+        try:
+            self.process.stdin.close()
+        except OSError:
+            pass
         if self.process.poll() is None:
             self.process.terminate()
-            self.process.wait(timeout=10)
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
 
     def __enter__(self):
         return self
