@@ -33,6 +33,7 @@ the steps jump into obstacles (errata item 13).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import operator
@@ -342,8 +343,7 @@ class Plan:
         more than 40 digits are refused unconverted; any problem is a
         ``FieldError``.
         """
-        text = read_text_file(path, MAX_PLAN_BYTES,
-                              lambda rule: FieldError("(plan file)", short_path(path), f"must be a readable PLAN.json: {rule}"))
+        text = read_text_file(path, MAX_PLAN_BYTES, functools.partial(_plan_file_problem, path))
         try:
             data = parse_json(text)
         except ValueError as error:
@@ -352,6 +352,10 @@ class Plan:
         if not isinstance(data, dict):
             raise FieldError("(plan file)", short_path(path), "must hold a JSON object")
         return cls.from_dict(data)
+
+
+def _plan_file_problem(path: object, rule: str) -> FieldError:
+    return FieldError("(plan file)", short_path(path), f"must be a readable PLAN.json: {rule}")
 
 
 _PLAN_KEYS: Final = frozenset({"status", "points", "joints", "virtual_goals", "steps", "seconds", "mode", "message"})
