@@ -100,6 +100,39 @@ def coalesced(outputs: list) -> list:
     return joined
 
 
+def nbgrader_metadata(metadata: dict) -> dict:
+    """Expand the lesson sources' shorthand into nbgrader's cell metadata.
+
+    ``solution="fk"`` marks the cell where the student writes ``fk`` (its
+    ``### BEGIN SOLUTION`` … ``### END SOLUTION`` region is cleared in the
+    student version); ``check="fk" points=2`` marks the locked, autograded cell
+    that checks it; ``locked=true`` a cell the student cannot change.
+    """
+    metadata = dict(metadata)
+    base = {"schema_version": 3, "task": False}
+    if "solution" in metadata:
+        grade_id = metadata.pop("solution")
+        metadata["nbgrader"] = {**base, "grade": False, "solution": True, "locked": False, "grade_id": grade_id}
+    elif "check" in metadata:
+        grade_id = metadata.pop("check") + "-check"
+        points = metadata.pop("points", 1)
+        metadata["nbgrader"] = {**base, "grade": True, "solution": False, "locked": True, "grade_id": grade_id,
+                                "points": points}
+    elif metadata.pop("locked", False):
+        metadata["nbgrader"] = {**base, "grade": False, "solution": False, "locked": True,
+                                "grade_id": metadata.pop("grade_id")}
+    return metadata
+
+
+def output_dir(name: str) -> pathlib.Path:
+    """notebooks/NAME.ipynb, or, for a lesson, the nbgrader source lessons/source/NAME/NAME.ipynb."""
+    if name.startswith("lesson-"):
+        folder = ROOT / "lessons" / "source" / name
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+    return ROOT / "notebooks"
+
+
 def build(name: str, out_dir: pathlib.Path) -> pathlib.Path:
     source = (SOURCES / f"{name}.py").read_text()
     nb = nbformat.v4.new_notebook()
@@ -107,7 +140,7 @@ def build(name: str, out_dir: pathlib.Path) -> pathlib.Path:
     nb.metadata["language_info"] = {"name": "python"}
     for cell in cells_from(source):
         new = nbformat.v4.new_markdown_cell if cell.kind == "markdown" else nbformat.v4.new_code_cell
-        nb.cells.append(new(cell.source, metadata=json.loads(json.dumps(cell.metadata))))
+        nb.cells.append(new(cell.source, metadata=nbgrader_metadata(json.loads(json.dumps(cell.metadata)))))
     os.environ["CYLPLAN_RUNNING_AS_TEST"] = "1"
     NotebookClient(nb, timeout=300, kernel_name="python3", record_timing=False,
                    resources={"metadata": {"path": str(out_dir)}}).execute()
@@ -131,8 +164,7 @@ def build(name: str, out_dir: pathlib.Path) -> pathlib.Path:
 def main(argv) -> None:
     names = argv or sorted(p.stem for p in SOURCES.glob("*.py"))
     for name in names:
-        out_dir = ROOT / ("lessons" if name.startswith("lesson-") else "notebooks")
-        print("built", build(name, out_dir).relative_to(ROOT))
+        print("built", build(name, output_dir(name)).relative_to(ROOT))
 
 
 if __name__ == "__main__":

@@ -1,13 +1,39 @@
-"""Exercises that check themselves: each checker runs a student's function against the library.
+"""The course's exercises and the checkers that grade them (``lessons/``, graded with nbgrader).
 
-A checker returns a ``Feedback`` (printed nicely in a notebook) saying whether
-the function agrees with cylplan on many random cases, and if not, the first
-case where it does not, with the expected and the received values. A function
-that still raises ``NotImplementedError`` is reported as not attempted.
+``exercises()`` lists the exercise names in the order of the paper;
+``check(name, function)`` runs one and returns a ``Feedback`` (``passed``,
+``attempted``, ``score`` from 0 to 1, ``message``: the sentence a student
+reads). ``describe(name)`` says what the function must do. How a check stays
+fair and hard to fool is in ``cylplan.lessons.harness``.
 """
 
-from .checks import (Feedback, check_arm_hits, check_fk, check_ik, check_in_workspace, check_line_in_workspace,
-                     check_segment_hits, check_step)
+from __future__ import annotations
 
-__all__ = ["Feedback", "check_arm_hits", "check_fk", "check_ik", "check_in_workspace", "check_line_in_workspace",
-           "check_segment_hits", "check_step"]
+from .exercises import REGISTRY
+from .harness import ARMS, Feedback, run
+
+__all__ = ["exercises", "check", "describe", "Feedback", "ARMS"]
+
+
+def exercises() -> list[str]:
+    """Every exercise name, in the order of the paper."""
+    return list(REGISTRY)
+
+
+def _exercise(name: str):
+    if name not in REGISTRY:
+        from ..errors import FieldError
+
+        raise FieldError("name", name, f"must be one of the exercises {exercises()}")
+    return REGISTRY[name]
+
+
+def check(name: str, function) -> Feedback:
+    """Run exercise ``name`` on the student's ``function``; never raises for anything the function does."""
+    return run(_exercise(name), function)
+
+
+def describe(name: str) -> str:
+    """The exercise's title and the signature of the function to write."""
+    e = _exercise(name)
+    return f"{e.title}: {e.signature}"

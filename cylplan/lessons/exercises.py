@@ -1,0 +1,917 @@
+"""Every exercise of the course, one per step of the method, in the order of the paper.
+
+Each ``Exercise`` names the function the student writes, builds its seeded
+cases (decisive ones first, then random ones on the three ``ARMS``), gives
+the reference answer from the library, and lists the known mistakes it can
+name. ``cylplan.lessons.check(name, function)`` runs one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import collision, joints, vectors
+from .. import obstacles as obs
+from .. import virtual_goal as vg
+from ..arm import Arm
+from ..obstacles import as_array
+from .harness import (ARMS, Case, Exercise, Mistake, WrongType, boolean, close, same, scalar_or_none, vector)
+
+TAU = 2 * math.pi
+
+
+def _rng(name: str) -> np.random.Generator:
+    """Each exercise draws its own seeded cases: the same for every student and every run."""
+    return np.random.default_rng(sum(map(ord, name)))
+
+
+def _joints(arm: Arm, rng, n: int) -> np.ndarray:
+    return rng.uniform(arm.limits[:, 0], arm.limits[:, 1], size=(n, 4))
+
+
+def _default_arm_instead(reference):
+    """The prediction of an answer that hard-codes the default arm's numbers (250/30/60/120)."""
+    def predict(*args):
+        if not any(isinstance(a, Arm) for a in args):
+            raise ValueError("no arm in this case")
+        return reference(*(Arm() if isinstance(a, Arm) else a for a in args))
+    return predict
+
+
+# ================================================================= §2: kinematics and workspace
+def _fk_reference(q, arm):
+    return arm.fk(np.asarray(q, dtype=float))
+
+
+def _fk_cases():
+    rng = _rng("fk")
+    cases = []
+    for arm in ARMS:
+        (l1, h1), (l2, h2), (l3, h3) = arm.q1_limits, arm.q2_limits, arm.q3_limits
+        cases += [Case((np.array([l1, l2, l3, 0.0]), arm), "q1 at its lower limit"),
+                  Case((np.array([h1, h2, h3, 0.5]), arm), "q1 at its upper limit"),
+                  Case((np.array([math.pi / 2, 100.0, 0.0, 0.0]), arm), "q1 = 90°, q3 = 0")]
+        cases += [Case((q, arm)) for q in _joints(arm, rng, 40)]
+    return cases
+
+
+def _fk_mistake(transform):
+    def predict(q, arm):
+        return transform(np.asarray(q, dtype=float), arm)
+    return predict
+
+
+FK = Exercise(
+    name="fk", lesson="lesson-01-kinematics", title="forward kinematics, eq. (5)",
+    signature="fk(q, arm) -> [x, y, z] for q = [q1 rad, q2 mm, q3 mm, q4 rad]",
+    cases=_fk_cases, expected=_fk_reference, judge=close(1e-6, " mm"), accept=vector(3, "[x, y, z] in mm"),
+    forbidden=frozenset({"fk", "fk_one", "transform", "frame2", "body", "phi", "phi_scalar", "exact_joint_solve"}),
+    mistakes=(
+        Mistake("q1 was taken in degrees: numpy's sin and cos take radians (q is already in radians).",
+                _fk_mistake(lambda q, a: a.fk(np.array([math.radians(q[0]), *q[1:]])))),
+        Mistake("x and y are swapped.", _fk_mistake(lambda q, a: a.fk(q)[[1, 0, 2]])),
+        Mistake("the offset a2 is missing: x = a2·C1 − (d4 + q3)·S1, y = a2·S1 + (d4 + q3)·C1.",
+                _fk_mistake(lambda q, a: Arm(d1=a.d1, a2=0.0, a3=a.a3, d4=a.d4, q1_limits=a.q1_limits).fk(q))),
+        Mistake("the gripper's drop a3 is missing from z: z = d1 + q2 − a3.",
+                _fk_mistake(lambda q, a: a.fk(q) + [0.0, 0.0, a.a3])),
+        Mistake("the sign of the a2 term is flipped.",
+                _fk_mistake(lambda q, a: Arm(d1=a.d1, a2=-a.a2, a3=a.a3, d4=a.d4, q1_limits=a.q1_limits).fk(q))),
+        Mistake("the answer uses the default arm's numbers (250, 30, 60, 120) instead of arm.d1, arm.a2, arm.a3, "
+                "arm.d4: it fails on the other arms.", _default_arm_instead(_fk_reference)),
+    ))
+
+
+def _ik_reference(p, arm):
+    return arm.ik(np.asarray(p, dtype=float))
+
+
+def _ik_cases():
+    rng = _rng("ik")
+    cases = []
+    for arm in ARMS:
+        (l1, h1), (l3, h3) = arm.q1_limits, arm.q3_limits
+        mid2 = 0.5 * sum(arm.q2_limits)
+        for q1, label in ((l1 + 1e-6, "q1 at its lower sector edge"), (h1 - 1e-6, "q1 at its upper sector edge"),
+                          (math.radians(185.0), "q1 beyond 180° (atan2 wraps there)"),
+                          (math.radians(95.0), "q1 = 95°")):
+            if l1 <= q1 <= h1:
+                cases.append(Case((arm.fk([q1, mid2, 0.5 * (l3 + h3)]), arm), label))
+        cases.append(Case((arm.fk([0.5 * (l1 + h1), mid2, l3]), arm), "on the inner radius (q3 = 0)"))
+        cases += [Case((arm.fk(q), arm)) for q in _joints(arm, rng, 40)]
+    return cases
+
+
+def _naive_q1(p, arm):
+    q = arm.ik(np.asarray(p, dtype=float))
+    return np.array([math.atan2(p[1], p[0]), q[1], q[2]])
+
+
+def _ik_judge(got, want):
+    error = np.abs(np.asarray(got) - np.asarray(want))
+    if error[0] > 1e-6:
+        turns = (got[0] - want[0]) / TAU
+        if abs(turns - round(turns)) < 1e-6 and round(turns) != 0:
+            return f"q1 is off by {round(turns):+d}·2π: the right angle, not wrapped into q1's limits"
+        return f"q1 is off by {error[0]:.3g} rad ({math.degrees(error[0]):.3g}°)"
+    if error[1:].max() > 1e-6:
+        return f"q2 or q3 is off by {error[1:].max():.3g} mm"
+    return None
+
+
+IK = Exercise(
+    name="ik", lesson="lesson-01-kinematics", title="exact inverse kinematics (§2, the one the paper calls impossible)",
+    signature="ik(p, arm) -> [q1 rad, q2 mm, q3 mm] for a reachable point p",
+    cases=_ik_cases, expected=_ik_reference, judge=_ik_judge, accept=vector(3, "[q1, q2, q3]"),
+    forbidden=frozenset({"ik", "ik_one", "exact_joint_solve", "paper_joint_solve", "in_workspace"}),
+    mistakes=(
+        Mistake("q1 = atan2(y, x) ignores the offset a2: the end effector is at polar angle q1 + atan2(L, a2) "
+                "− 90°, so q1 = atan2(a2·y − L·x, a2·x + L·y).", _naive_q1),
+        Mistake("q1 was not wrapped into q1's limits (atan2 returns (−180°, 180°]; add 2π when it falls below).",
+                lambda p, a: _ik_reference(p, a) - [TAU, 0, 0]),
+        Mistake("q1 is returned in degrees; return radians.",
+                lambda p, a: _ik_reference(p, a) * [180 / math.pi, 1, 1]),
+        Mistake("q2 and q3 are swapped.", lambda p, a: _ik_reference(p, a)[[0, 2, 1]]),
+        Mistake("the answer uses the default arm's numbers instead of the arm's: it fails on the other arms.",
+                _default_arm_instead(lambda p, a: a.ik(p, check=False))),
+    ))
+
+
+def _inside_reference(p, arm):
+    return bool(arm.in_workspace(np.asarray(p, dtype=float)))
+
+
+def _inside_cases():
+    rng = _rng("in_workspace")
+    cases = []
+    for arm in ARMS:
+        b = arm.workspace_bounds()
+        (l1, h1), (l3, h3) = arm.q1_limits, arm.q3_limits
+        mid1, mid2, mid3 = 0.5 * (l1 + h1), 0.5 * sum(arm.q2_limits), 0.5 * (l3 + h3)
+        centre = arm.fk([mid1, mid2, mid3])
+        radial = centre[:2] / np.linalg.norm(centre[:2])
+        for r, label in ((b.r_inner - 0.5, "0.5 mm inside the inner radius"), (b.r_inner + 0.5, "just outside the core"),
+                         (b.r_outer - 0.5, "just inside the outer radius"), (b.r_outer + 0.5, "0.5 mm beyond the reach")):
+            cases.append(Case((np.array([*(radial * r), centre[2]]), arm), label))
+        for z, label in ((b.z_min - 0.5, "0.5 mm below the lowest height"), (b.z_max + 0.5, "0.5 mm above the top")):
+            cases.append(Case((np.array([centre[0], centre[1], z]), arm), label))
+        for q1, sign in ((l1, -1), (h1, 1)):
+            for reach in (l3 + 50.0, h3 - 50.0):
+                edge = arm.fk([q1, mid2, reach])
+                tangent = arm.fk([q1, mid2, reach + 1.0]) - edge
+                normal = np.array([tangent[1], -tangent[0], 0.0]) / np.linalg.norm(tangent[:2]) * sign
+                cases.append(Case((edge - 1.0 * normal, arm), "1 mm inside a tangent sector edge"))
+                cases.append(Case((edge + 1.0 * normal, arm), "1 mm outside a tangent sector edge"))
+            # Between the tangent edge and the radial line through its end: a radial-edge answer gets it wrong.
+            near = arm.fk([q1 - sign * 0.5 * (arm.a2 / (arm.d4 + l3 + 50.0)), mid2, l3 + 50.0])
+            cases.append(Case((near, arm), "between a tangent edge and the radial line"))
+        points = np.column_stack([rng.uniform(-b.r_outer - 40, b.r_outer + 40, 40),
+                                  rng.uniform(-b.r_outer - 40, b.r_outer + 40, 40),
+                                  rng.uniform(b.z_min - 30, b.z_max + 30, 40)])
+        cases += [Case((p, arm)) for p in points]
+    return cases
+
+
+def _radial_sector(p, arm):
+    b = arm.workspace_bounds()
+    r = math.hypot(p[0], p[1])
+    angle = math.atan2(p[1], p[0])
+    low, high = arm.q1_limits[0] + math.pi / 2, arm.q1_limits[1] + math.pi / 2  # polar angle of the arm at q3 → ∞
+    within = any(low <= angle + k * TAU <= high for k in (-1, 0, 1))
+    return b.r_inner <= r <= b.r_outer and b.z_min <= p[2] <= b.z_max and within
+
+
+def _bands_only(p, arm):
+    b = arm.workspace_bounds()
+    return b.r_inner <= math.hypot(p[0], p[1]) <= b.r_outer and b.z_min <= p[2] <= b.z_max
+
+
+IN_WORKSPACE = Exercise(
+    name="in_workspace", lesson="lesson-02-workspace", title="is a point in the workspace W (§2-2)",
+    signature="in_workspace(p, arm) -> True or False", cases=_inside_cases, expected=_inside_reference,
+    judge=same("mind the radial band, the height band and the q1 sector with its tangent edges"), accept=boolean,
+    forbidden=frozenset({"in_workspace", "in_workspace_one", "violations", "ik", "ik_one", "workspace_bounds"}),
+    mistakes=(
+        Mistake("the q1 sector is missing: the radial and height bands alone let points behind the column in.",
+                _bands_only),
+        Mistake("the sector's edges were taken as radial lines: they are half-lines tangent to the circle of "
+                "radius a2 (solve for q1 and test its limits instead).", _radial_sector),
+    ))
+
+
+def _line_reference(a, b, arm):
+    return bool(vg.segment_in_workspace(arm, a, b))
+
+
+def _line_cases():
+    rng = _rng("line_in_workspace")
+    cases = []
+    for arm in ARMS:
+        bounds = arm.workspace_bounds()
+        z = 0.5 * (bounds.z_min + bounds.z_max)
+        middle = 0.5 * sum(arm.q1_limits) + math.pi / 2  # polar direction of the sector's middle, roughly
+        across = np.array([math.cos(middle), math.sin(middle)])
+        along = np.array([-across[1], across[0]])
+        for depth, label in ((0.3, "a chord 0.3 mm inside the core"), (0.0005, "a chord grazing the core by 0.5 µm"),
+                             (-0.5, "a chord passing 0.5 mm outside the core")):
+            offset = (bounds.r_inner - depth) * across
+            a, b = offset + 600.0 * along, offset - 524.65 * along  # the closest approach: halfway between samples
+            a, b = a * min(1.0, (bounds.r_outer - 5) / np.linalg.norm(a)), b * min(1.0, (bounds.r_outer - 5) / np.linalg.norm(b))
+            if arm.in_workspace([*a, z]) and arm.in_workspace([*b, z]):
+                cases.append(Case((np.array([*a, z]), np.array([*b, z]), arm), label))
+        ends = arm.fk(_joints(arm, rng, 80)).reshape(40, 2, 3)
+        cases += [Case((a, b, arm)) for a, b in ends]
+    wide = ARMS[2]
+    b = wide.workspace_bounds()
+    z = 0.5 * (b.z_min + b.z_max)
+    for q1a, q1b in ((math.radians(240.0), math.radians(-10.0)), (math.radians(230.0), math.radians(-15.0))):
+        a, c = wide.fk([q1a, z + wide.a3 - wide.d1, 450.0]), wide.fk([q1b, z + wide.a3 - wide.d1, 450.0])
+        cases.append(Case((a, c, wide), "a line across the sector's gap that never touches the core"))
+    return cases
+
+
+def _ends_only(a, b, arm):
+    return bool(arm.in_workspace(a)) and bool(arm.in_workspace(b))
+
+
+def _sampled(n):
+    def predict(a, b, arm):
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return bool(arm.in_workspace(np.asarray(a) + t * (np.asarray(b) - np.asarray(a))).all())
+    return predict
+
+
+def _core_only(a, b, arm):
+    return bool(vg.clears_core(arm, a, b)) and _ends_only(a, b, arm)
+
+
+LINE_IN_WORKSPACE = Exercise(
+    name="line_in_workspace", lesson="lesson-02-workspace", title="does a straight line stay in W (§4-4, eq. 15)",
+    signature="line_in_workspace(a, b, arm) -> True or False", cases=_line_cases, expected=_line_reference,
+    judge=same("a line can dip into the core between its ends, or cross the sector's gap"), accept=boolean,
+    forbidden=frozenset({"segment_in_workspace", "clears_core", "leaves_workspace_paper"}),
+    mistakes=(
+        Mistake("only the two ends are tested: the line between them can pass through the core.", _ends_only),
+        Mistake("the line is sampled at t = 0, 0.1, …, 1, as the paper does: a short chord through the core falls "
+                "between samples. Compute the line's closest approach to the axis exactly.", _sampled(11)),
+        Mistake("the line is sampled: however dense, a graze of the core falls between samples. Compute the "
+                "closest approach to the axis exactly.", _sampled(1001)),
+        Mistake("only the core is tested: with a q1 range over 180° a line can leave through the sector's gap "
+                "without touching the core (test the sector along the line too).", _core_only),
+    ))
+
+
+# ================================================================= §3: the vectors
+def _attract_reference(p_h, p_g):
+    d = np.asarray(p_g, dtype=float) - np.asarray(p_h, dtype=float)
+    return d / np.linalg.norm(d)
+
+
+def _points(rng, n):
+    return [(rng.uniform(-600, 600, 3), rng.uniform(-600, 600, 3)) for _ in range(n)]
+
+
+ATTRACT = Exercise(
+    name="attract", lesson="lesson-03-vectors", title="the attract vector, eq. (6), as the corrected field uses it",
+    signature="attract(p_h, p_g) -> the unit vector from P_h toward P_g",
+    cases=lambda: [Case((a, b)) for a, b in _points(_rng("attract"), 60)]
+    + [Case((np.array([0.0, 0, 300]), np.array([0.0, 0, 301])), "a 1 mm move straight up")],
+    expected=_attract_reference, judge=close(1e-9), accept=vector(3, "a unit vector [x, y, z]"),
+    forbidden=frozenset({"attract"}),
+    mistakes=(
+        Mistake("the sign is flipped: the attract vector points from P_h to P_g, X_g − X_h.",
+                lambda h, g: -_attract_reference(h, g)),
+        Mistake("the vector is not normalised: the corrected field divides X_g − X_h by its length.",
+                lambda h, g: np.asarray(g) - np.asarray(h)),
+    ))
+
+
+def _repel_printed_cases():
+    rng = _rng("repel_printed")
+    cases = []
+    for _ in range(50):
+        p_h = rng.uniform(-500, 500, 3)
+        p_o = p_h + rng.normal(0, 1, 3) * rng.uniform(5, 200)
+        cases.append(Case((p_h, p_o, float(rng.uniform(20, 250)))))
+    p_h = np.array([-300.0, 200.0, 400.0])
+    cases.append(Case((p_h, p_h + [60.0, 0, 0], 60.0), "D_a exactly ρ (eq. 8: ≤ ρ repels)"))
+    cases.append(Case((p_h, p_h + [60.0001, 0, 0], 60.0), "D_a just beyond ρ"))
+    return cases
+
+
+REPEL_PRINTED = Exercise(
+    name="repel_printed", lesson="lesson-03-vectors", title="the printed repel vector, eq. (7) gated by eq. (8)",
+    signature="repel_printed(p_h, p_o, rho) -> X_h − X_o when D_a ≤ rho, else [0, 0, 0]",
+    cases=_repel_printed_cases, expected=lambda h, o, rho: vectors.repel_paper(h, o, rho),
+    judge=close(1e-9, " mm"), accept=vector(3, "a vector [x, y, z] in mm"),
+    forbidden=frozenset({"repel_paper", "repel_normal", "repel_weight"}),
+    mistakes=(
+        Mistake("the sign is flipped: eq. (7)'s vector runs from P_o to P_h, X_h − X_o.",
+                lambda h, o, rho: -vectors.repel_paper(h, o, rho)),
+        Mistake("the gate of eq. (8) is missing: beyond ρ the repel vector is zero.",
+                lambda h, o, rho: np.asarray(h) - np.asarray(o)),
+        Mistake("the gate is strict (D_a < ρ): eq. (8) repels at D_a ≤ ρ.",
+                lambda h, o, rho: (np.asarray(h) - np.asarray(o)) * (np.linalg.norm(np.asarray(h) - o) < rho)),
+    ))
+
+
+def _repel_corrected_cases():
+    rng = _rng("repel_corrected")
+    cases = []
+    for _ in range(50):
+        n = rng.normal(0, 1, 3)
+        n[2] *= 0.2
+        cases.append(Case((n / np.linalg.norm(n), float(rng.uniform(1, 200)), float(rng.uniform(20, 150)),
+                           float(rng.uniform(0.2, 3)))))
+    cases.append(Case((np.array([1.0, 0, 0]), 60.0, 60.0, 1.0), "D_a exactly ρ: the weight is zero there"))
+    cases.append(Case((np.array([0.0, 1.0, 0]), 0.5, 60.0, 1.0), "D_a = 0.5 mm: the weight grows without bound"))
+    return cases
+
+
+REPEL_CORRECTED = Exercise(
+    name="repel_corrected", lesson="lesson-03-vectors", title="the corrected repel vector (errata item 7)",
+    signature="repel_corrected(normal, d_a, rho, k_rep) -> normal·k_rep·(rho/d_a − 1) when d_a ≤ rho, else 0",
+    cases=_repel_corrected_cases, expected=lambda n, d, rho, k: vectors.repel_normal(n, d, rho, k),
+    judge=close(1e-9), accept=vector(3, "a vector [x, y, z]"),
+    forbidden=frozenset({"repel_paper", "repel_normal", "repel_weight"}),
+    mistakes=(
+        Mistake("the weight is linear, k_rep·(ρ − D_a): it must grow without bound at contact, k_rep·(ρ/D_a − 1).",
+                lambda n, d, rho, k: np.asarray(n) * (k * (rho - d) if d <= rho else 0.0)),
+        Mistake("the weight is k_rep·ρ/D_a: without the − 1 it does not fall to zero at ρ.",
+                lambda n, d, rho, k: np.asarray(n) * (k * rho / d if d <= rho else 0.0)),
+        Mistake("the gate is missing: beyond ρ the repel vector is zero.",
+                lambda n, d, rho, k: np.asarray(n) * k * (rho / d - 1.0)),
+        Mistake("the sign is flipped: the repel vector points along the outward normal, away from the obstacle.",
+                lambda n, d, rho, k: -vectors.repel_normal(n, d, rho, k)),
+    ))
+
+
+def _step_reference(p_h, p_g, repels, alpha):
+    r = vectors.resultant(_attract_reference(p_h, p_g), repels)
+    return vectors.step(p_h, r, alpha)
+
+
+def _step_cases():
+    rng = _rng("field_step")
+    cases = []
+    for k in range(50):
+        p_h, p_g = rng.uniform(-600, 600, 3), rng.uniform(-600, 600, 3)
+        repels = [rng.normal(0, 0.8, 3) for _ in range(k % 3)]
+        cases.append(Case((p_h, p_g, repels, float(rng.choice([2.0, 12.0]))), "random case" if k % 3 else
+                          "no obstacle near: the step goes straight for P_g"))
+    return cases
+
+
+FIELD_STEP = Exercise(
+    name="field_step", lesson="lesson-03-vectors", title="the resultant and one step, eq. (10)–(11), corrected",
+    signature="field_step(p_h, p_g, repels, alpha) -> P_h_new, with R = unit attract + Σ repels",
+    cases=_step_cases, expected=_step_reference, judge=close(1e-9, " mm"), accept=vector(3, "the new point P_h"),
+    forbidden=frozenset({"step", "step_paper", "resultant", "field_at"}),
+    mistakes=(
+        Mistake("\"+ P_h\" is missing, as in the printed eq. (11): α·R/|R| is a displacement, not a point.",
+                lambda h, g, rs, a: _step_reference(h, g, rs, a) - np.asarray(h)),
+        Mistake("the attract vector was not normalised before adding the repel vectors (eq. 10, corrected).",
+                lambda h, g, rs, a: vectors.step(h, vectors.resultant(np.asarray(g) - h, rs), a)),
+        Mistake("R was not normalised: the step is α·R/|R|, exactly α long.",
+                lambda h, g, rs, a: np.asarray(h) + a * vectors.resultant(_attract_reference(h, g), rs)),
+    ))
+
+
+# ================================================================= §4: collisions
+def _cylinder_row(c):
+    return np.asarray(c, dtype=float).reshape(1, 4)
+
+
+def _cone_reference(p_h, p_g, cylinder, gamma_h, margin):
+    return bool(collision.ee_cone_select(p_h, p_g, _cylinder_row(cylinder), gamma_h, margin)[0])
+
+
+def _cone_cases():
+    rng = _rng("cone_keeps")
+    cases = []
+    while len(cases) < 60:
+        row = (float(rng.uniform(-500, 0)), float(rng.uniform(-400, 400)), float(rng.uniform(20, 80)),
+               float(rng.uniform(100, 600)))
+        a, b = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
+        gamma = math.radians(float(rng.choice([15.0, 30.0, 60.0])))
+        hit = np.isfinite(collision.segment_entry(a, b, _cylinder_row(row), 5.0)[0][0])
+        if hit or len(cases) % 2:
+            cases.append(Case((a, b, row, gamma, 5.0), "a motion that hits the obstacle" if hit else "random case"))
+    return cases
+
+
+def _printed_cone(p_h, p_g, cylinder, gamma_h, margin):
+    return bool(collision.ee_cone_select_paper(p_h, p_g, _cylinder_row(cylinder), gamma_h)[0])
+
+
+def _centre_angle(p_h, p_g, cylinder, gamma_h, margin):
+    v, to_axis = (np.asarray(p_g) - p_h)[:2], np.asarray(cylinder[:2]) - np.asarray(p_h)[:2]
+    cos = float(v @ to_axis) / (np.linalg.norm(v) * np.linalg.norm(to_axis))
+    return math.acos(max(-1.0, min(1.0, cos))) <= gamma_h
+
+
+CONE_KEEPS = Exercise(
+    name="cone_keeps", lesson="lesson-04-collisions", title="the cone of eq. (22), corrected",
+    signature="cone_keeps(p_h, p_g, cylinder, gamma_h, margin) -> True if the obstacle (x, y, R, H) may be in the way",
+    cases=_cone_cases, expected=_cone_reference, judge=same("an obstacle the motion hits must always be kept"),
+    accept=boolean, forbidden=frozenset({"ee_cone_select", "ee_cone_select_paper", "cone_one"}),
+    mistakes=(
+        Mistake("this is the printed eq. (22): the 3-D angle to the obstacle's base point drops obstacles the "
+                "motion hits.", _printed_cone),
+        Mistake("the angle is measured to the axis only: subtract the angular radius asin((R + F)/d), or wide "
+                "obstacles at the cone's edge are dropped.", _centre_angle),
+    ))
+
+
+def _entry_reference(p_h, p_g, cylinder, margin):
+    t, p_o, normal = collision.segment_entry(p_h, p_g, _cylinder_row(cylinder), margin)
+    return None if not np.isfinite(t[0]) else np.concatenate([p_o[0], normal[0]])
+
+
+def _entry_accept(value):
+    if value is None:
+        return None
+    if isinstance(value, (tuple, list)) and len(value) == 2:
+        point = vector(3, "(entry point, outward normal), or None")(value[0])
+        normal = vector(3, "(entry point, outward normal), or None")(value[1])
+        return np.concatenate([point, normal])
+    raise WrongType(f"returned {type(value).__name__}; it should return (entry point, outward normal) or None")
+
+
+def _entry_judge(got, want):
+    if (got is None) != (want is None):
+        return "the segment " + ("misses the grown cylinder" if want is None else "does enter the grown cylinder")
+    if got is None:
+        return None
+    if np.abs(got[:3] - want[:3]).max() > 1e-6:
+        return f"the entry point is off by {np.abs(got[:3] - want[:3]).max():.3g} mm"
+    if np.abs(got[3:] - want[3:]).max() > 1e-6:
+        return "the normal is wrong (it is the unit outward normal of the face the segment enters)"
+    return None
+
+
+def _entry_cases():
+    rng = _rng("segment_entry")
+    cases = []
+    row = (-300.0, 100.0, 50.0, 400.0)
+    r = row[2] + 5.0
+    cases += [
+        Case((np.array([-300.0 - r + 1e-4, -200, 300]), np.array([-300.0 - r + 1e-4, 400, 300]), row, 5.0),
+             "a grazing contact with the side"),
+        Case((np.array([-300.0, 100, 600]), np.array([-300.0, 100, 200]), row, 5.0), "an entry through the top"),
+        Case((np.array([-500.0, 100, 406]), np.array([-100.0, 100, 406]), row, 5.0), "a motion 1 mm over the top"),
+        Case((np.array([-500.0, 100, 300]), np.array([-300.0 - r + 0.01, 100, 300]), row, 5.0),
+             "a motion ending 0.01 mm inside"),
+    ]
+    while len(cases) < 64:
+        cyl = (float(rng.uniform(-400, -100)), float(rng.uniform(-300, 300)), float(rng.uniform(20, 80)),
+               float(rng.uniform(200, 600)))
+        a, b = rng.uniform([-650, -450, 190], [0, 450, 620], size=(2, 3))
+        if obs.contains(_cylinder_row(cyl), a, 5.0)[0]:
+            continue  # a motion must start outside the obstacle it enters
+        hit = _entry_reference(a, b, cyl, 5.0) is not None
+        if hit or len(cases) % 2:
+            cases.append(Case((a, b, cyl, 5.0)))
+    return cases
+
+
+def _pc_only(p_h, p_g, cylinder, margin):
+    foot = collision.foot_point(p_h, p_g, [cylinder[0], cylinder[1], 0.0])
+    inside = bool(obs.contains(_cylinder_row(cylinder), foot, margin)[0])
+    return _entry_reference(p_h, p_g, cylinder, margin) if inside else None
+
+
+def _sampled_entry(p_h, p_g, cylinder, margin):
+    t = np.linspace(0.0, 1.0, 1001)[:, None]
+    points = np.asarray(p_h) + t * (np.asarray(p_g) - p_h)
+    inside = obs.contains(_cylinder_row(cylinder), points, margin)
+    if not inside.any():
+        return None
+    want = _entry_reference(p_h, p_g, cylinder, margin)
+    return np.concatenate([points[int(np.argmax(inside))], want[3:]]) if want is not None else None
+
+
+SEGMENT_ENTRY = Exercise(
+    name="segment_entry", lesson="lesson-04-collisions", title="a segment against a grown cylinder, exactly (eq. 15–17)",
+    signature="segment_entry(p_h, p_g, cylinder, margin) -> (entry point, outward normal), or None if it misses",
+    cases=_entry_cases, expected=_entry_reference, judge=_entry_judge, accept=_entry_accept,
+    forbidden=frozenset({"segment_entry", "entry_one", "first_motion_hit", "motion_hits"}),
+    mistakes=(
+        Mistake("only the foot point P_C is tested (eq. 16): the motion can cross the cylinder while P_C lies "
+                "outside it.", _pc_only),
+        Mistake("the segment is sampled: a graze falls between samples and the entry is only as exact as the "
+                "spacing. Intersect the line with the circle and the top plane exactly.", _sampled_entry),
+        Mistake("the normal points inward: it is the outward normal of the face entered.",
+                lambda h, g, c, m: None if (w := _entry_reference(h, g, c, m)) is None else np.concatenate([w[:3], -w[3:]])),
+    ))
+
+
+def _arm_reference(q, arm, cylinder):
+    return bool(collision.body_hits(arm, np.asarray(q, dtype=float), _cylinder_row(cylinder), 0.0, 0.0, 0.0)[0])
+
+
+def _arm_cases():
+    rng = _rng("arm_hits")
+    cases = []
+    for arm in ARMS:
+        q = np.array([0.5 * sum(arm.q1_limits), 150.0, 300.0, 0.0])
+        p_o2, p_rh, p_h = arm.body(q)
+        middle = 0.5 * (p_o2 + p_rh)
+        cases.append(Case((q, arm, (middle[0], middle[1], 30.0, p_h[2] + 0.5 * arm.a3)),
+                          "an obstacle top between z_h and the arm's height z_h + a3"))
+        beyond = p_rh + 1.5 * (p_rh - p_o2) / np.linalg.norm(p_rh - p_o2) * 60
+        cases.append(Case((q, arm, (beyond[0], beyond[1], 30.0, 900.0)), "an obstacle beyond the arm's tip"))
+        tip = p_h[:2] + 20.0 * (p_rh[:2] - p_o2[:2]) / np.linalg.norm(p_rh[:2] - p_o2[:2])
+        cases.append(Case((q, arm, (tip[0], tip[1], 30.0, p_h[2] + 10.0)),
+                          "an obstacle touching only the gripper drop"))
+        for q in _joints(arm, rng, 30):
+            p_o2, p_rh, p_h = arm.body(q)
+            t = float(rng.uniform(0.2, 1.1))
+            x, y = p_o2[:2] + t * (p_rh[:2] - p_o2[:2]) + rng.normal(0, 40, 2)
+            cases.append(Case((q, arm, (float(x), float(y), float(rng.uniform(20, 60)), float(rng.uniform(150, 650))))))
+    return cases
+
+
+def _printed_height(q, arm, cylinder):
+    return bool(collision.arm_distance_paper(arm, q, np.asarray(cylinder, dtype=float), 0.0, as_printed=True)["collides"])
+
+
+def _bar_only(q, arm, cylinder):
+    p_o2, p_rh, _ = arm.body(np.asarray(q, dtype=float))
+    return bool(obs.horizontal_segment_touches(_cylinder_row(cylinder), p_o2, p_rh)[0])
+
+
+ARM_HITS = Exercise(
+    name="arm_hits", lesson="lesson-04-collisions", title="the arm body against a cylinder, at its real height (eq. 18–20)",
+    signature="arm_hits(q, arm, cylinder) -> True if the horizontal arm or the gripper drop meets (x, y, R, H)",
+    cases=_arm_cases, expected=_arm_reference, judge=same("the arm runs at z_h + a3 from P_o2 to P_rh; the gripper "
+                                                          "drops a3 from P_rh to P_h"),
+    accept=boolean, forbidden=frozenset({"body_hits", "body_hits_one", "arm_distance_paper", "motion_hits"}),
+    mistakes=(
+        Mistake("this is the printed eq. (20): it measures the arm at z_h, but the arm runs at z_h + a3.",
+                _printed_height),
+        Mistake("the gripper drop (from P_rh down to P_h) is not tested.", _bar_only),
+        Mistake("the answer uses the default arm's numbers: it fails on the other arms.",
+                _default_arm_instead(_arm_reference)),
+    ))
+
+
+def _escape_reference(q, arm, cylinder, u):
+    """The smallest lift i·u (i = 1, 2, …) of q2, within q2's limits, that clears the whole body; None if none."""
+    q = np.asarray(q, dtype=float)
+    row = _cylinder_row(cylinder)
+    count = int(math.floor((arm.q2_limits[1] - q[1]) / u + 1e-9))
+    lifts = np.arange(1, count + 1) * u
+    if not len(lifts):
+        return None
+    lifted = np.repeat(q[None, :], len(lifts), axis=0)
+    lifted[:, 1] += lifts
+    clear = ~collision.body_hits(arm, lifted, row, 0.0, 0.0, 0.0)[:, 0]
+    return float(lifts[int(np.argmax(clear))]) if clear.any() else None
+
+
+def _escape_cases():
+    rng = _rng("q2_escape")
+    cases = []
+    for arm in ARMS:
+        q = np.array([0.5 * sum(arm.q1_limits), 60.0, 300.0, 0.0])
+        p_o2, p_rh, _ = arm.body(q)
+        middle = 0.5 * (p_o2 + p_rh)
+        cases.append(Case((q, arm, (middle[0], middle[1], 40.0, p_rh[2] + 300.0), 0.5),
+                          "a lift of over 500·u (a fixed m = 500 is too short)"))
+        cases.append(Case((q, arm, (middle[0], middle[1], 40.0, 2000.0), 5.0), "an obstacle too tall to clear"))
+        while sum(1 for c in cases if c.args[1] is arm) < 22:
+            q = _joints(arm, rng, 1)[0]
+            p_o2, p_rh, p_h = arm.body(q)
+            x, y = p_o2[:2] + float(rng.uniform(0.3, 1.0)) * (p_rh[:2] - p_o2[:2])
+            cyl = (float(x), float(y), float(rng.uniform(20, 60)), float(rng.uniform(0.6, 1.1) * p_rh[2]))
+            if _arm_reference(q, arm, cyl):
+                cases.append(Case((q, arm, cyl, float(rng.choice([1.0, 5.0])))))
+    return cases
+
+
+def _ignores_limits(q, arm, cylinder, u):
+    big = Arm(d1=arm.d1, a2=arm.a2, a3=arm.a3, d4=arm.d4, q1_limits=arm.q1_limits, q3_limits=arm.q3_limits,
+              q2_limits=(arm.q2_limits[0], arm.q2_limits[1] + 5000.0))
+    return _escape_reference(q, big, cylinder, u)
+
+
+def _fixed_m(q, arm, cylinder, u):
+    found = _escape_reference(q, arm, cylinder, u)
+    return found if found is not None and found <= 500 * u else None
+
+
+Q2_ESCAPE = Exercise(
+    name="q2_escape", lesson="lesson-04-collisions", title="clearing the arm with joint 2, eq. (21), corrected",
+    signature="q2_escape(q, arm, cylinder, u) -> the smallest lift i·u of q2 that clears the body, or None",
+    cases=_escape_cases, expected=_escape_reference,
+    judge=lambda got, want: None if (got is None and want is None) or (got is not None and want is not None
+                                                                       and abs(got - want) < 1e-9)
+    else (f"the smallest clearing lift is {want} mm" if want is not None else
+          "no lift within q2's limits clears this obstacle: return None"),
+    accept=scalar_or_none("a lift in mm, or None"),
+    forbidden=frozenset({"q2_escape", "q2_escape_one", "body_hits", "body_hits_one"}),
+    mistakes=(
+        Mistake("q2's upper limit is not checked: a lift beyond it is not a lift the arm can make.", _ignores_limits),
+        Mistake("the search stops at a fixed m = 500 steps: tall obstacles need more (search q2's whole range).",
+                _fixed_m),
+        Mistake("the answer lowers the arm: a floor-standing cylinder can only be cleared by lifting.",
+                lambda q, a, c, u: None if (w := _escape_reference(q, a, c, u)) is None else -w),
+    ))
+
+
+# ================================================================= §4-4: the virtual goal
+MARGINS = (10.0, 10.0, 5.0)
+
+
+def _vg_expected(p_h, p_g, arm, cylinders):
+    return vg.find_virtual_goal(arm, as_array(cylinders) if cylinders else np.zeros((0, 4)), p_h, p_g,
+                                np.random.default_rng(0), MARGINS)
+
+
+def _vg_accept(value):
+    return None if value is None else vector(3, "a point V_g [x, y, z], or None")(value)
+
+
+def _vg_validate(got, want, p_h, p_g, arm, cylinders):
+    rows = as_array(cylinders) if cylinders else np.zeros((0, 4))
+    if got is None:
+        return None if want is None else f"a proper V_g exists (for example {np.round(want, 1).tolist()})"
+    if not arm.in_workspace(got):
+        return "V_g is outside the workspace"
+    if len(rows) and collision.body_hits(arm, arm.ik(got), rows, *MARGINS).any():
+        return "the arm at V_g meets an obstacle (grown by the margins)"
+    if not vg.segment_in_workspace(arm, p_h, got):
+        return "the line P_h→V_g leaves the workspace"
+    if not vg.segment_in_workspace(arm, got, p_g):
+        return "the line V_g→P_g leaves the workspace"
+    return None
+
+
+def _vg_cases():
+    from ..obstacles import Cylinder
+    from ..scene import Scene, random_scene
+
+    cases = []
+    six = Scene.example("paper-virtual-goal")
+    cases.append(Case((six.start, six.goal, six.arm, list(six.obstacles)), "the paper's second experiment"))
+    rng = _rng("virtual_goal")
+    arm = ARMS[0]
+    while len(cases) < 14:
+        scene = random_scene(int(rng.integers(0, 10_000)), arm=arm)
+        a, b = scene.start, scene.goal
+        if not vg.segment_in_workspace(arm, a, b):
+            cases.append(Case((a, b, arm, list(scene.obstacles)), "a line through the core"))
+    blocked = [Cylinder(-60.0, 0.0, 25.0, 600.0), Cylinder(-400.0, 0.0, 60.0, 600.0)]
+    cases.append(Case((six.start, six.goal, arm, blocked), "the radial search line blocked by an obstacle"))
+    return cases
+
+
+def _midpoint(p_h, p_g, arm, cylinders):
+    return vg.midpoint(p_h, p_g)
+
+
+VIRTUAL_GOAL = Exercise(
+    name="virtual_goal", lesson="lesson-05-virtual-goal", title="the search for a proper virtual goal (eq. 24–27)",
+    signature="virtual_goal(p_h, p_g, arm, cylinders) -> a V_g that both ends see in W with the arm clear, or None",
+    cases=_vg_cases, expected=_vg_expected, judge=lambda got, want: None, accept=_vg_accept, validate=_vg_validate,
+    forbidden=frozenset({"find_virtual_goal", "is_proper", "plan"}),
+    mistakes=(Mistake("V_g is the midpoint m itself: it lies on the line through the core.", _midpoint),))
+
+
+# ================================================================= §5-1: the joint solve
+def _eq28_reference(points, arm):
+    return joints.paper_joint_solve(arm, np.asarray(points, dtype=float))[:, 0]
+
+
+def _eq28_cases():
+    from ..planner import plan
+    from ..scene import Scene
+
+    cases = []
+    for name in ("paper-virtual-goal", "paper-six-obstacles"):
+        scene = Scene.example(name)
+        cases.append(Case((plan(scene, seed=0).points, scene.arm), f"the planned path of {name}"))
+    rng = _rng("q1_by_eq28")
+    for arm in ARMS:
+        for _ in range(4):
+            q0, q1 = _joints(arm, rng, 2)
+            t = np.linspace(0, 1, 60)[:, None]
+            cases.append(Case((arm.fk(q0[None, :] + t * (q1 - q0)[None, :]), arm), "a joint-space sweep"))
+    return cases
+
+
+def _unsigned(points, arm):
+    points = np.asarray(points, dtype=float)
+    q1 = [float(arm.ik(points[0], check=False)[0])]
+    for a, b in zip(points[:-1], points[1:]):
+        q1.append(q1[-1] + joints.q1_increment_paper(a, b, signed=False))
+    return np.array(q1)
+
+
+def _vector_n(value):
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise WrongType(f"returned {type(value).__name__}; it should return one q1 per point") from None
+    if array.ndim != 1:
+        raise WrongType(f"returned an array of shape {array.shape}; it should return one q1 per point")
+    return array
+
+
+Q1_BY_EQ28 = Exercise(
+    name="q1_by_eq28", lesson="lesson-06-joint-solve", title="q1 along a path by eq. (28), and its drift",
+    signature="q1_by_eq28(points, arm) -> q1 at every point: the exact q1 at the first, then eq. (28)'s signed "
+              "polar-angle increments",
+    cases=_eq28_cases, expected=_eq28_reference,
+    judge=lambda got, want: (f"returned {len(got)} values for {len(want)} points" if got.shape != want.shape else
+                             None if np.abs(got - want).max() < 1e-6 else
+                             f"off by {math.degrees(float(np.abs(got - want).max())):.3g}° at some point"),
+    accept=_vector_n, forbidden=frozenset({"paper_joint_solve", "q1_increment_paper", "exact_joint_solve"}),
+    mistakes=(
+        Mistake("the increments are unsigned, as eq. (28) is printed: q1 can only grow. Sign each increment by "
+                "the turn (the cross product of the two polar directions).", _unsigned),
+        Mistake("this is the exact IK at every point: eq. (28) accumulates polar-angle increments and drifts.",
+                lambda pts, a: a.ik(np.asarray(pts, dtype=float), check=False)[:, 0]),
+    ))
+
+
+# ================================================================= §6: planner capstone, real mode
+CAPSTONE_SEEDS = (0, 1, 6, 8, 15, 47, 61, 110)  # the defaults without escape reach only the first two
+CAPSTONE_FIELDS = ("rho", "alpha_near", "alpha_far", "k_rep", "cone_half_angle", "stall_window")
+
+
+def _capstone_expected(seed):
+    return True
+
+
+def _capstone_validate(got, want, seed):
+    from ..planner import PlannerParams, Status, plan
+    from ..scene import random_scene
+    from ..verify import verify
+
+    scene = random_scene(seed, hard=True)
+    try:
+        params = PlannerParams(escape=False, **got)
+    except Exception as error:  # noqa: BLE001 - a bad parameter: say which
+        return f"these parameters are refused: {error}"
+    result = plan(scene, params=params, seed=0)
+    if result.status is not Status.REACHED:
+        return f"random-hard-{seed} ends {result.status.value}"
+    report = verify(result, scene)
+    return None if report.ok else f"random-hard-{seed}: verify finds a problem ({report.summary()})"
+
+
+def _capstone_accept(value):
+    if not isinstance(value, dict):
+        raise WrongType(f"returned {type(value).__name__}; it should return a dict such as {{'rho': 60.0}}")
+    unknown = sorted(set(value) - set(CAPSTONE_FIELDS))
+    if unknown:
+        raise WrongType(f"returned unknown or fixed parameters {unknown}; choose among {list(CAPSTONE_FIELDS)}")
+    return dict(value)
+
+
+CAPSTONE = Exercise(
+    name="tune_planner", lesson="lesson-07-planner",
+    title="capstone: tune the plain field (no escape) to solve a seeded set of hard scenes",
+    signature="tune_planner() -> dict of PlannerParams fields among " + ", ".join(CAPSTONE_FIELDS),
+    cases=lambda: [Case((seed,), f"random-hard-{seed}") for seed in CAPSTONE_SEEDS],
+    expected=_capstone_expected, judge=lambda got, want: None, accept=_capstone_accept, validate=_capstone_validate,
+    takes_case=False)
+
+
+def _resample_validate(got, want, joints_in, max_speed, rate_hz):
+    q = np.asarray(joints_in, dtype=float)
+    if got.ndim != 2 or got.shape[1] != 4:
+        return f"returned shape {got.shape}; it should return joint sets (M, 4)"
+    if not (np.allclose(got[0], q[0]) and np.allclose(got[-1], q[-1])):
+        return "it must start at the first joint set and end at the last"
+    step = np.abs(np.diff(got, axis=0))
+    limit = np.asarray(max_speed) / rate_hz
+    if (step > limit + 1e-9).any():
+        j = int(np.argmax((step / limit).max(axis=0)))
+        return f"joint q{j + 1} moves {step[:, j].max():.4g} in one period, over its limit {limit[j]:.4g}"
+    k = 0
+    for row in got:
+        if k < len(q) and np.allclose(row, q[k], atol=1e-9):
+            k += 1
+    if k < len(q):
+        return f"it skips the plan's joint set {k}: every planned set must be visited, in order"
+    if len(got) > 3 * len(want) + 3:
+        return f"{len(got)} sets where {len(want)} would do: subdivide only as much as the speed limits need"
+    return None
+
+
+def _resample_cases():
+    from ..hardware.link import resample  # noqa: F401 - the reference lives with the link
+
+    rng = _rng("resample")
+    arm = ARMS[0]
+    speed = np.array([math.radians(60.0), 100.0, 150.0, math.radians(90.0)])
+    cases = []
+    for k in range(12):
+        q = _joints(arm, rng, int(rng.integers(3, 9)))
+        cases.append(Case((q, speed, float(rng.choice([20.0, 50.0, 100.0])))))
+    q = np.array([[1.0, 100.0, 200.0, 0.0], [1.0, 400.0, 200.0, 0.0]])
+    cases.append(Case((q, speed, 50.0), "a move of q2 alone"))
+    return cases
+
+
+def _resample_expected(joints_in, max_speed, rate_hz):
+    from ..hardware.link import resample
+
+    return resample(joints_in, max_speed, rate_hz, margin=1.0)
+
+
+def _resample_accept(value):
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise WrongType(f"returned {type(value).__name__}; it should return joint sets (M, 4)") from None
+    return array
+
+
+RESAMPLE = Exercise(
+    name="resample", lesson="lesson-08-real-mode", title="resample a plan to the joint speed limits (§6, real mode)",
+    signature="resample(joints, max_speed, rate_hz) -> joint sets (M, 4) that visit every planned set in order, "
+              "no joint moving more than max_speed / rate_hz per period",
+    cases=_resample_cases, expected=_resample_expected, judge=lambda got, want: None, accept=_resample_accept,
+    validate=_resample_validate, forbidden=frozenset({"resample", "check_stream"}),
+    mistakes=(
+        Mistake("the plan is not subdivided: a motion between two planned sets may need many periods.",
+                lambda q, s, r: np.asarray(q, dtype=float)),
+        Mistake("only q1's speed is checked: each joint has its own limit, and the slowest decides.",
+                lambda q, s, r: _resample_expected(q, np.full(4, s[0]), r)),
+        Mistake("the rate is used the wrong way round: per period a joint may move max_speed / rate_hz.",
+                lambda q, s, r: _resample_expected(q, np.asarray(s) * r * r, r)),
+    ))
+
+
+def _frame_expected(seq, kind, fields):
+    from ..hardware.protocol import encode
+
+    return encode(seq, kind, *fields)
+
+
+def _frame_accept(value):
+    if isinstance(value, str):
+        return value.encode("ascii", errors="replace")
+    if isinstance(value, (bytes, bytearray)):
+        return bytes(value)
+    raise WrongType(f"returned {type(value).__name__}; it should return the frame as bytes or text")
+
+
+def _frame_cases():
+    rng = _rng("frame")
+    cases = [Case((0, "HEL", ()), "a frame with no fields"), Case((65535, "BEG", ()), "the largest sequence number"),
+             Case((7, "SET", (12, 90000, 150000, 300000, -45000)), "a SET with a negative field")]
+    for k in range(20):
+        fields = tuple(int(v) for v in rng.integers(-200_000, 600_000, size=5))
+        cases.append(Case((int(rng.integers(0, 65536)), "SET", fields)))
+    return cases
+
+
+def _xor_frame(seq, kind, fields):
+    body = ",".join([str(seq), kind, *(str(f) for f in fields)]).encode("ascii")
+    x = 0
+    for b in body:
+        x ^= b
+    return b"$" + body + b"*" + f"{x:04X}".encode() + b"\n"
+
+
+def _crc_variant(lower=False, include_dollar=False, init=0xFFFF, newline=True):
+    def predict(seq, kind, fields):
+        body = ",".join([str(seq), kind, *(str(f) for f in fields)]).encode("ascii")
+        data = (b"$" + body) if include_dollar else body
+        crc = init
+        for b in data:
+            crc ^= b << 8
+            for _ in range(8):
+                crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+        text = f"{crc:04x}" if lower else f"{crc:04X}"
+        return b"$" + body + b"*" + text.encode() + (b"\n" if newline else b"")
+    return predict
+
+
+FRAME = Exercise(
+    name="frame", lesson="lesson-08-real-mode", title="one protocol frame with its CRC-16 (PROTOCOL.md)",
+    signature="frame(seq, kind, fields) -> b'$seq,KIND,f1,...*CRC\\n' with CRC-16/CCITT-FALSE in upper-case hex",
+    cases=_frame_cases, expected=_frame_expected,
+    judge=lambda got, want: None if got == want else f"the frame should be {want!r}", accept=_frame_accept,
+    forbidden=frozenset({"encode", "checksum", "decode"}),
+    mistakes=(
+        Mistake("the checksum is an XOR of the bytes: the protocol uses CRC-16/CCITT-FALSE (poly 0x1021, "
+                "initial 0xFFFF).", _xor_frame),
+        Mistake("the CRC is written in lower-case hex: the protocol writes four upper-case hex digits.",
+                _crc_variant(lower=True)),
+        Mistake("the CRC includes the '$': it covers the bytes between '$' and '*' only.",
+                _crc_variant(include_dollar=True)),
+        Mistake("the CRC starts from 0 (that is CRC-16/XMODEM): CCITT-FALSE starts from 0xFFFF.", _crc_variant(init=0)),
+        Mistake("the line ending is missing: every frame ends with a newline.", _crc_variant(newline=False)),
+    ))
+
+
+ALL = (FK, IK, IN_WORKSPACE, LINE_IN_WORKSPACE, ATTRACT, REPEL_PRINTED, REPEL_CORRECTED, FIELD_STEP, CONE_KEEPS,
+       SEGMENT_ENTRY, ARM_HITS, Q2_ESCAPE, VIRTUAL_GOAL, Q1_BY_EQ28, CAPSTONE, RESAMPLE, FRAME)
+REGISTRY = {e.name: e for e in ALL}

@@ -1,0 +1,60 @@
+# %% [markdown]
+# # Lesson 08 · Real mode: speed limits and the wire (§6)
+#
+# Goes with `notebooks/08-real-mode.ipynb` and `cylplan/hardware/PROTOCOL.md`. Before a plan
+# is streamed to an arm, every motion is split so that no joint moves faster than its limit;
+# then each joint set travels as one framed line with a CRC-16.
+
+# %% locked=true grade_id="imports"
+import numpy as np
+
+from cylplan.lessons import check
+
+# %% [markdown]
+# ## Exercise 1: resample a plan to the joint speed limits (2 points)
+# `joints` is (N, 4); `max_speed` gives each joint's limit per second (rad/s, mm/s, mm/s,
+# rad/s); one set is sent every 1/`rate_hz` seconds. Return joint sets that visit every planned
+# set in order, on the straight joint-space lines between them, with no joint moving more than
+# its `max_speed / rate_hz` from one set to the next.
+
+# %% solution="resample"
+def resample(joints, max_speed, rate_hz):
+    ### BEGIN SOLUTION
+    q = np.asarray(joints, dtype=float)
+    allowed = np.asarray(max_speed, dtype=float) / rate_hz
+    out = [q[0]]
+    for a, b in zip(q[:-1], q[1:]):
+        n = max(1, int(np.ceil((np.abs(b - a) / allowed).max())))
+        out += [a + (b - a) * k / n for k in range(1, n + 1)]
+    return np.array(out)
+    ### END SOLUTION
+
+
+# %% check="resample" points=2
+feedback = check("resample", resample)
+print(feedback)
+feedback.points(2)
+
+# %% [markdown]
+# ## Exercise 2: one frame (2 points)
+# Return the frame `$<seq>,<KIND>,<field>,…*<CRC>` followed by a newline, as bytes: the CRC is
+# CRC-16/CCITT-FALSE (polynomial 0x1021, initial value 0xFFFF, no reflection, no final XOR) of
+# the bytes between `$` and `*`, written as four upper-case hex digits.
+
+# %% solution="frame"
+def frame(seq, kind, fields):
+    ### BEGIN SOLUTION
+    body = ",".join([str(seq), kind, *map(str, fields)]).encode("ascii")
+    crc = 0xFFFF
+    for byte in body:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return b"$" + body + b"*" + f"{crc:04X}".encode("ascii") + b"\n"
+    ### END SOLUTION
+
+
+# %% check="frame" points=2
+feedback = check("frame", frame)
+print(feedback)
+feedback.points(2)
