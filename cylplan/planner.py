@@ -76,7 +76,7 @@ PARAMETER_BOUNDS: Final = {
     "q2_step": (0.05, 1000.0), "cone_half_angle": (0.0, math.pi), "max_steps": (1, 100_000),
     "stall_window": (1, 100_000), "max_escapes": (0, 1000), "sweep_spacing": (0.1, 100.0),
     "sweep_margin": (0.0, 1000.0), "vg_t_step": (1e-4, 1.0), "vg_random_tries": (1, 1000),
-    "paper_q2_tries": (1, 10_000),
+    "paper_q2_tries": (1, 1000),
 }
 #: Largest number of q2 heights the lift search may try (q2's range / q2_step).
 MAX_Q2_TRIES: Final = 2000
