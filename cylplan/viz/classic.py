@@ -16,6 +16,20 @@ import re
 import select
 import subprocess
 import sys
+import time
+
+
+def _readline(fd: int, timeout: float) -> str:
+    """One line from ``fd`` within ``timeout`` seconds ("" if none), reading byte by byte (nothing left buffered)."""
+    deadline = time.monotonic() + timeout
+    data = b""
+    while not data.endswith(b"\n") and len(data) < 4096:
+        ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+        chunk = os.read(fd, 1) if ready else b""
+        if not chunk:
+            break
+        data += chunk
+    return data.decode("utf-8", "replace")
 
 
 class Server:
@@ -27,13 +41,12 @@ class Server:
         self.process = subprocess.Popen([sys.executable, "-u", "-m", "cylplan.viz._meshcat_server",
                                          "--parent-pid", str(os.getpid())],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                        text=True)
+                                        bufsize=0)
         self.zmq_url = self._read("zmq_url")
         self.web_url = self._read("web_url")
 
     def _read(self, key: str) -> str:
-        ready, _, _ = select.select([self.process.stdout], [], [], self.timeout)
-        line = self.process.stdout.readline() if ready else ""
+        line = _readline(self.process.stdout.fileno(), self.timeout)
         match = re.match(rf"{key}=(\S+)", line)
         if not match:
             self.stop()
