@@ -14,7 +14,7 @@ import pytest
 from nbclient import NotebookClient
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "lessons").glob("*.ipynb"))
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "lessons" / "release").glob("*/*.ipynb"))
 TEXT_ONLY_FIGURE = re.compile(r"^<(Figure|Axes)[ :].*>$")
 
 

@@ -12,7 +12,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 import build_notebooks  # noqa: E402
 
-NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "lessons").glob("*.ipynb"))
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "lessons" / "source").glob("*/*.ipynb"))
 MACHINE_SPECIFIC = re.compile(r"(0x[0-9a-f]{6,}|127\.0\.0\.1:\d+|localhost:\d+|\d{4}-\d\d-\d\dT\d\d:\d\d)")
 
 
@@ -35,7 +35,8 @@ def test_only_compared_outputs_are_stored(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_matches_its_source(path):
     source = (ROOT / "tools" / "notebook_sources" / f"{path.stem}.py").read_text()
-    expected = [(c.kind, c.source, c.metadata) for c in build_notebooks.cells_from(source)]
+    expected = [(c.kind, c.source, build_notebooks.nbgrader_metadata(c.metadata))
+                for c in build_notebooks.cells_from(source)]
     nb = json.loads(path.read_text())
     stored = [(c["cell_type"], source_of(c), c["metadata"]) for c in nb["cells"]]
     assert stored == expected, f"rebuild with: python tools/build_notebooks.py {path.stem}"

@@ -47,7 +47,8 @@ def ik(p, arm):
     reach = np.sqrt(x * x + y * y - arm.a2 ** 2)
     q1 = np.arctan2(arm.a2 * y - reach * x, arm.a2 * x + reach * y)
     middle = 0.5 * sum(arm.q1_limits)
-    q1 = (q1 - middle + np.pi) % (2 * np.pi) - np.pi + middle  # the turn around q1's range
+    # the turn around the middle of q1's range
+    q1 = (q1 - middle + np.pi) % (2 * np.pi) - np.pi + middle
     return np.array([q1, z + arm.a3 - arm.d1, reach - arm.d4])
     ### END SOLUTION
 

@@ -73,7 +73,7 @@ def segment_entry(p_h, p_g, cylinder, margin):
     if lo > hi:
         return None
     point = a + lo * d
-    if lo_z >= lo_xy and d[2] < 0:  # the top plane is crossed last: it enters through the top
+    if lo_z >= lo_xy and d[2] < 0:  # the top plane is crossed last: the top is entered
         return point, np.array([0.0, 0.0, 1.0])
     radial = point[:2] - [x, y]
     return point, np.array([*(radial / np.linalg.norm(radial)), 0.0])

@@ -36,12 +36,14 @@ def virtual_goal(p_h, p_g, arm, cylinders):
         q = np.append(arm.ik(v), 0.0)
         if len(rows) and collision.body_hits(arm, q, rows, 10, 10, 5).any():
             return False
-        return vg.segment_in_workspace(arm, p_h, v) and vg.segment_in_workspace(arm, v, p_g)
+        return (vg.segment_in_workspace(arm, p_h, v)
+                and vg.segment_in_workspace(arm, v, p_g))
 
     along = (p_g - p_h)[:2]
     for n_d in (0.5, 0.35, 0.65, 0.2, 0.8, 0.1, 0.9):
         m = p_h + n_d * (p_g - p_h)
-        for d in (m[:2], np.array([-along[1], along[0]]), np.array([along[1], -along[0]])):
+        across = np.array([-along[1], along[0]])
+        for d in (m[:2], across, -across):
             d = d / np.linalg.norm(d)
             b = m[:2] @ d
             s = -b + np.sqrt(b * b - (m[:2] @ m[:2] - r_out ** 2))

@@ -12,7 +12,7 @@ import cylplan
 from cylplan.lessons import check
 
 SEEDS = (0, 1, 6, 8, 15, 47, 61, 110)
-print("you may set:", "rho, alpha_near, alpha_far, k_rep, cone_half_angle, stall_window")
+print("you may set: rho, alpha_near, alpha_far, k_rep, cone_half_angle, stall_window")
 
 # %% [markdown]
 # Explore first: plan one scene with your parameters and look at how it ends.

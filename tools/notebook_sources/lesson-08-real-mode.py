@@ -49,7 +49,10 @@ def frame(seq, kind, fields):
     for byte in body:
         crc ^= byte << 8
         for _ in range(8):
-            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+            carry = crc & 0x8000
+            crc = (crc << 1) & 0xFFFF
+            if carry:
+                crc ^= 0x1021
     return b"$" + body + b"*" + f"{crc:04X}".encode("ascii") + b"\n"
     ### END SOLUTION
 
