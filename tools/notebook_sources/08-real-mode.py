@@ -39,6 +39,8 @@ URL = "cylplan://emulator"
 #   faster than the joint speed limits, before sending anything.
 #
 # Until the box is ticked, **Stream** is a dry run: it connects, checks every set, and sends nothing.
+# **E-stop** stops the arm at once and unticks the box; nothing moves again until you press
+# **Clear e-stop**, tick the box again, and press **Resume** (or **Stream** to start over).
 
 # %%
 cell = HardwareCell(result, URL, rate_hz=100)
@@ -48,26 +50,27 @@ cell
 # A dry run first:
 
 # %% tags=["nbval-check-output"]
-cell.start()
+cell.dry_run()
 print("sent anything:", cell.run is not None)
 print("sets ready:", len(cell.sets),
       "(the plan resampled so no joint exceeds its speed limit at 100 Hz)")
 
 # %% [markdown]
-# With the emulator nothing real moves, so the box is ticked here; with a real arm, tick it yourself.
+# Now tick "the arm's workspace is clear" above (look at the arm first), then press **Stream**
+# or run the next cell. Without the tick it stays a dry run and says so: code never ticks the
+# box for you.
 
 # %% tags=["nbval-check-output"]
-if URL.startswith("cylplan://emulator"):
-    cell.workspace_clear.value = True
-run = cell.start(wait=True)
-print("status:", run.status, "| acknowledged:", run.acknowledged, "of", len(cell.sets))
+cell.stream(wait=True)
+print(cell.summary())
 
 # %%
 cell.figure()
 
 # %% [markdown]
-# The measured joints (the emulator's encoders) lag the commands by the servo's time constant
-# and are quantised to 0.01° and 0.01 mm.
+# Until a stream has run, the figure shows the commanded path alone. After one, it shows the
+# measured joints too: the emulator's encoders lag the commands by the servo's time constant and
+# are quantised to 0.01° and 0.01 mm.
 #
 # **From Python** the same is three lines:
 # ```python
