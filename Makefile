@@ -8,7 +8,7 @@ PORT ?= 8888
 # With a C compiler the install compiles the planner (setup.py), and `make test` checks that it did.
 HAVE_CC := $(shell command -v cc >/dev/null 2>&1 && echo 1 || echo 0)
 
-.PHONY: lab test test-fast bench demo generate screens assignments clean
+.PHONY: classroom lab test test-fast bench demo generate screens assignments clean
 
 # setup.py compiles these with mypyc: an edit reinstalls, so `make test` tests the compiled planner.
 COMPILED_SOURCES := cylplan/_kinematics.py cylplan/arm.py cylplan/collision.py cylplan/planner.py
@@ -22,8 +22,7 @@ $(STAMP): pyproject.toml requirements.txt setup.py $(COMPILED_SOURCES)
 
 ## Open JupyterLab on the welcome notebook, on 127.0.0.1 only. It serves classroom/: the notebooks and the
 ## released lessons, never the instructor's sources with their solutions.
-lab: $(STAMP)
-	@mkdir -p classroom && ln -sfn ../notebooks classroom/notebooks && ln -sfn ../lessons/release classroom/lessons
+lab: $(STAMP) classroom
 	$(VENV)/bin/jupyter lab --ip=127.0.0.1 --port=$(PORT) $(ROOT_FLAG) --ServerApp.root_dir=classroom notebooks/00-welcome.ipynb
 
 ## Run the whole suite: library, notebooks (nbval), lessons, browser and hardware tests.
@@ -42,6 +41,10 @@ bench: $(STAMP)
 ## A screenshot of every notebook run in JupyterLab in headless Chromium, for reviewers (docs/screens/).
 screens: $(STAMP)
 	CYLPLAN_SAVE_SCREENSHOTS=1 CYLPLAN_RUNNING_AS_TEST=1 $(PY) -m pytest -p no:cacheprovider -q tests/test_pages_browser.py tests/test_viz_browser.py
+
+## What students are served: the notebooks and the released lessons (links into the repository).
+classroom:
+	@mkdir -p classroom && ln -sfn ../notebooks classroom/notebooks && ln -sfn ../lessons/release classroom/lessons
 
 ## The student versions of the lessons: nbgrader clears the solutions of lessons/source/* into lessons/release/*.
 assignments: $(STAMP)

@@ -119,3 +119,22 @@ def test_autograde_gives_solutions_full_marks_and_wrong_answers_less(course):
         assert float(bob["score"]) < float(bob["max_score"]), bob
     feedback = next((course / "feedback" / "bob" / "lesson-01-kinematics").glob("*.html")).read_text()
     assert "not yet" in feedback and "drop a3 is missing" in feedback  # the checker's sentence reaches the student
+
+
+def test_make_lab_serves_the_notebooks_and_released_lessons_only():
+    import urllib.request
+
+    from .browser import jupyter_lab
+
+    subprocess.run(["make", "-s", "classroom"], cwd=ROOT, check=True, timeout=60)
+    classroom = ROOT / "classroom"
+    with jupyter_lab(classroom) as (url, token):
+        def listing(path):
+            with urllib.request.urlopen(f"{url}/api/contents/{path}?token={token}", timeout=10) as reply:
+                return {item["name"] for item in json.loads(reply.read())["content"]}
+        top = listing("")
+        assert {"notebooks", "lessons"} <= top and not top & {"cylplan", "tools", "tests", "source"}
+        assert listing("lessons") == set(ASSIGNMENTS)
+        assert "00-welcome.ipynb" in listing("notebooks")
+        with pytest.raises(urllib.error.HTTPError):
+            urllib.request.urlopen(f"{url}/api/contents/lessons/../../lessons/source?token={token}", timeout=10)
