@@ -43,7 +43,7 @@ def test_each_step_of_the_chain_imports_only_what_comes_before(module):
 
 def test_verify_shares_no_code_with_collision():
     used = {m for m, _ in imports_of(PACKAGE / "verify.py")}
-    assert used <= {"arm", "units"}, used
+    assert used <= {"arm", "units", "errors"}, used  # errors: its typed refusals, no checking code
 
 
 def test_no_module_imports_another_modules_private_names():
