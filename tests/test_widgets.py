@@ -1,5 +1,6 @@
 """The explorers, driven from Python as a student would drive them in the page."""
 
+import html
 import re
 import threading
 
@@ -309,3 +310,19 @@ def test_scene_editor_replan_moves_markers_instead_of_replacing_them(six):
     assert editor.viewer.sent_commands - sent < 15
     goal = scene_paths(editor.viewer)["/cylplan/markers/goal"]["matrix"]
     np.testing.assert_allclose(np.array(goal).reshape(4, 4).T[:3, 3], editor.scene.goal / 1000.0)
+
+
+@pytest.mark.parametrize("notebook", [f"{k:02d}" for k in range(1, 10)])
+def test_each_notebook_quiz_says_right_and_wrong(notebook):
+    from cylplan.widgets.quiz import quiz
+
+    q = quiz(notebook)
+    assert len(q.questions) >= 2
+    for k, question in enumerate(q.questions):
+        assert "right." in q.answer(k, question.answer)
+        if question.options:
+            wrong = next(o for o in question.options if o != question.answer)
+        else:
+            wrong = float(question.answer) + 10 * max(question.tolerance, 1.0)
+            assert "type a number" in q.answer(k, "twelve")
+        assert "not quite" in q.answer(k, wrong) and html.escape(question.why)[:20] in q.feedback[k].value

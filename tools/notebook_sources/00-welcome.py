@@ -4,7 +4,9 @@
 # **cylplan** plans, checks, shows and executes collision-free paths for a 4-DOF
 # cylindrical manipulator among static cylinder obstacles, after the paper
 # *"Cylindrical Manipulator Path Planning Among Static Obstacles Using Artificial
-# Potential Fields"*. It teaches the paper **and where it goes wrong**: the
+# Potential Fields"* (the text at hand gives its title, abstract and keywords, in English and
+# Arabic, but no authors, venue or year, so none are cited here). It teaches the paper **and
+# where it goes wrong**: the
 # planner you run here is the corrected one, and the paper's own pipeline is
 # kept beside it so you can watch it fail.
 #

@@ -84,3 +84,13 @@ TeachPendant(scene)
 # %% [markdown]
 # **Try it.** Set q3 to 0: how far from the column is P_h? (It is √(a2² + d4²) ≈ 123.7 mm,
 # the inner radius of the workspace: next notebook.)
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("01")

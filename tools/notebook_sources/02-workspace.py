@@ -38,7 +38,10 @@ workspace_figure(arm)
 # ## The sector's edges are tangent, not radial
 # At q1 = 0 the end effector sits at [a2, L]: its polar angle is atan2(L, a2), which changes
 # with the reach L. The edges are half-lines tangent to the circle of radius a2 (errata item 3).
-# A 190° sector is not convex, which is why straight lines can leave W (notebook 05).
+# A 190° sector is not convex. Yet for the default arm, a straight line between two points of W
+# leaves W only through the core around the column (notebook 05): the outer radius and the
+# height band are convex, and the sector's 170° gap lies behind the core. With a q1 range wider
+# than 180° a line can also leave through the gap without touching the core.
 
 # %% tags=["nbval-check-output"]
 for reach in (123.7, 400.0, 704.2):
@@ -79,3 +82,13 @@ except cylplan.OutOfWorkspace as error:
 
 # %%
 WorkspaceProbe(cylplan.Scene.example("paper-six-obstacles"))
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("02")

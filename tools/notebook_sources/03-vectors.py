@@ -87,3 +87,13 @@ for mode in ("paper", "corrected"):
 
 # %%
 VectorExplorer()
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("03")

@@ -171,3 +171,13 @@ kept_figure((90, 60, 30), kept["printed"], kept["corrected"], 1000)
 
 # %% tags=["nbval-check-output"]
 print("t of the projection:", collision.projection_t(p_h, p_g, p_ro).round(4))
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("04")

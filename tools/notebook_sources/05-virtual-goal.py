@@ -101,3 +101,13 @@ top_view(scene, result)
 viewer = Viewer(scene, result)
 viewer.play(result)
 viewer
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("05")

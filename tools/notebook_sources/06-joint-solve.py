@@ -31,6 +31,10 @@ print("q =", q.round(6), "| fk(q) =", arm.fk(q).round(9))
 # The angle between consecutive directions from the base is an increment, not q1, and the
 # printed formula is unsigned. Even signed, the polar angle is q1 + atan2(L, a2), so the
 # increments follow q1 only when a2 = 0 or the reach stays constant (errata item 26).
+#
+# What is measured below is eq. (28) **signed** by the turn (`joints.q1_increment_paper` with
+# `signed=True`, the paper's solve as cylplan keeps it): the printed, unsigned formula could
+# only add to q1 and would drift much further on any path that turns back.
 
 # %% tags=["nbval-check-output"]
 def straight(a, b, spacing=1.2):
@@ -78,3 +82,13 @@ for deg in (0, 90, 180):
     q1 = np.radians(deg)
     q3 = joints.q3_paper(arm, arm.fk([q1, 100, 250]), q1)
     print(f"q1 = {deg:3d} deg: q3 from eq. (30) = {q3:.6f} mm (true 250)")
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("06")

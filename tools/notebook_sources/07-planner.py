@@ -70,7 +70,7 @@ SceneEditor(scene)
 
 # %% [markdown]
 # ## A local minimum, and the escape
-# The paper claims its vector method has no local minima (errata item 29). In `trap-near-core`
+# The paper implies its vector method has no local minima (errata item 29). In `trap-near-core`
 # an obstacle hugging the inner workspace boundary pins the end effector against the core. The
 # plain field stalls; cylplan's escape picks a waypoint around the blocking cylinder (or over it,
 # or at random nearby), reachable in a proven-clear straight line, and carries on.
@@ -117,3 +117,13 @@ start = time.perf_counter()
 for _ in range(10):
     cylplan.plan(scene, params=params)
 print(f"one plan of {scene.name}: {(time.perf_counter() - start) / 10 * 1000:.1f} ms")
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("07")

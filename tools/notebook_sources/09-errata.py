@@ -247,3 +247,13 @@ viewer = Viewer()
 viewer.show_pipelines(six, cylplan.plan(six), paper_plan,
                       cylplan.verify(paper_plan, six).first_collision)
 viewer
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback. The numbers in it are
+# computed by the library, like everything above.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("09")
