@@ -282,8 +282,15 @@ def test_more_clients_than_the_emulator_serves_are_told_busy(tmp_path):
         assert Reader(extra).line() in (b"", None)  # and hung up
         for s in socks + [extra]:
             s.close()
-        with connect(f"socket://127.0.0.1:{port}") as link:  # a slot is free again
-            assert link.name == "cylplan-emulator"
+        deadline = time.monotonic() + 20  # a slot is free again once the emulator has seen the hang-ups
+        while True:
+            try:
+                with connect(f"socket://127.0.0.1:{port}") as link:
+                    assert link.name == "cylplan-emulator"
+                break
+            except cylplan.HardwareError:
+                assert time.monotonic() < deadline
+                time.sleep(0.1)
     finally:
         stop_emulator(process)
 

@@ -404,7 +404,7 @@ class Link:
         self._wake.set()
         self._estop_sent_at = time.monotonic()
         self._write(p.encode(self._next_seq(), "EST"))
-        if self._reader.acquire(blocking=False):
+        if self._reader.acquire(blocking=False) or (not self._streaming and self._reader.acquire(timeout=2.0)):
             try:
                 if not self._streaming:
                     self.request("EST", parse=self._last_of)
