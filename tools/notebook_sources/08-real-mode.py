@@ -83,3 +83,12 @@ cell.figure()
 
 # %%
 cell.close()
+
+# %% [markdown]
+# ## Self-check
+# A short quiz, not graded: answer in place and read the feedback.
+
+# %%
+from cylplan.widgets.quiz import quiz
+
+quiz("08")
