@@ -28,10 +28,14 @@ SOURCE_RECORD = "cylplan/_compiled_sources.json"  # read by cylplan/__init__.py
 METADATA_ONLY = {"egg_info", "dist_info", "--version", "--name", "sdist"}
 
 
-def record_sources():
-    """Write the SHA-256 of each source compiled, so that cylplan can tell when one was edited since."""
+def record_sources(compiled: bool = True):
+    """Write the SHA-256 of each source compiled, so that cylplan can tell when one was edited since.
+
+    When mypyc fails, every entry says "not compiled": extension modules left
+    from an earlier build then never pass for the current sources.
+    """
     digests = {pathlib.Path(path).stem: hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
-               for path in COMPILED_MODULES}
+               if compiled else "not compiled" for path in COMPILED_MODULES}
     pathlib.Path(SOURCE_RECORD).write_text(json.dumps(digests, indent=1) + "\n")
 
 
@@ -43,13 +47,14 @@ def compiled_extensions():
     except ImportError:
         print("cylplan: mypyc not installed, installing plain Python", file=sys.stderr)
         return []
-    record_sources()
     try:
         extensions = mypycify(COMPILED_MODULES, opt_level="3", group_name="cylplan_compiled")
     except (Exception, SystemExit) as error:  # mypyc refuses code that does not type-check
         print(f"cylplan: mypyc could not compile {COMPILED_MODULES} ({error}); installing plain Python",
               file=sys.stderr)
+        record_sources(compiled=False)
         return []
+    record_sources()
     for extension in extensions:
         extension.optional = True  # no C compiler: a warning, and the plain-Python package
         extension.extra_compile_args.append("-ffp-contract=off")  # no fused a*b+c: the same doubles as Python
