@@ -657,12 +657,15 @@ def _vg_cases():
     six = Scene.example("paper-virtual-goal")
     cases.append(Case((six.start, six.goal, six.arm, list(six.obstacles)), "the paper's second experiment"))
     rng = _rng("virtual_goal")
+    for arm in ARMS:
+        found = 0
+        while found < 5:
+            scene = random_scene(int(rng.integers(0, 10_000)), arm=arm)
+            a, b = scene.start, scene.goal
+            if not vg.segment_in_workspace(arm, a, b):
+                cases.append(Case((a, b, arm, list(scene.obstacles)), "a line through the core"))
+                found += 1
     arm = ARMS[0]
-    while len(cases) < 14:
-        scene = random_scene(int(rng.integers(0, 10_000)), arm=arm)
-        a, b = scene.start, scene.goal
-        if not vg.segment_in_workspace(arm, a, b):
-            cases.append(Case((a, b, arm, list(scene.obstacles)), "a line through the core"))
     blocked = [Cylinder(-60.0, 0.0, 25.0, 600.0), Cylinder(-400.0, 0.0, 60.0, 600.0)]
     cases.append(Case((six.start, six.goal, arm, blocked), "the radial search line blocked by an obstacle"))
     return cases

@@ -267,7 +267,7 @@ def run(exercise: Exercise, function) -> Feedback:
     if not wrong:
         decisive = sorted({c.label for c in cases if c.label != "random case"})
         extra = f", including {_and(decisive)}" if decisive else ""
-        arms = {id(a) for c in cases for a in c.args if isinstance(a, Arm)}
+        arms = {a for c in cases for a in c.args if isinstance(a, Arm)}
         where = f" on {len(arms)} arm geometries" if len(arms) > 1 else ""
         return Feedback(name, True, True, 1.0, f"right on all {len(cases)} cases{where}{extra}", len(cases))
     case, got, problem = wrong[0]
