@@ -494,8 +494,8 @@ class Link:
                     raise HardwareError(f"{error}; last acknowledged set: {run.last_acknowledged}. Resume with "
                                         f"stream(joints, start={run.last_acknowledged + 1})",
                                         last_acknowledged=run.last_acknowledged) from None
-                if run.status == "estopped":
-                    break
+                if run.status == "estopped" or run.last_acknowledged != k:
+                    break  # e-stopped, or stopped while set k was being resent: it was not acknowledged
                 bar(k - start + 1)
             else:
                 run.status = "completed"
