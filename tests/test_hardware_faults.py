@@ -21,16 +21,11 @@ import cylplan
 from cylplan.hardware import connect, start_emulator, stop_emulator
 from cylplan.hardware import protocol as p
 
+from .hardware_helpers import executed, trajectory
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def executed(log_path):
-    return [int(line.split()[1]) for line in log_path.read_text().splitlines() if line.startswith("set ")]
-
-
-def trajectory(n):
-    t = np.linspace(0, 1, n)[:, None]
-    return np.array([0.5, 100.0, 100.0, 0.0]) + t * np.array([0.6, 100.0, 150.0, 0.2])
 
 
 def frame(seq_text, kind, fields=(), crc=None, end=b"\n"):

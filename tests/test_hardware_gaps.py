@@ -16,7 +16,6 @@ import sys
 import threading
 import time
 
-import numpy as np
 import pytest
 
 import cylplan
@@ -24,17 +23,11 @@ from cylplan.hardware import connect, stop_emulator
 from cylplan.hardware import link as link_module
 from cylplan.hardware import protocol as p
 
+from .hardware_helpers import executed, trajectory
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def executed(log_path):
-    """The set indices the emulator executed, in the order it executed them (its own --log)."""
-    return [int(line.split()[1]) for line in log_path.read_text().splitlines() if line.startswith("set ")]
-
-
-def trajectory(n):
-    t = np.linspace(0, 1, n)[:, None]
-    return np.array([0.5, 100.0, 100.0, 0.0]) + t * np.array([0.6, 100.0, 150.0, 0.2])
 
 
 @pytest.fixture
