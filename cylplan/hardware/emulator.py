@@ -99,7 +99,7 @@ class Device:
         except p.ProtocolError:
             seq = p.seq_of(line)
             return None if seq is None else p.encode(seq, "NAK", seq, "checksum")
-        seq, kind, fields = frame.seq, frame.type, frame.fields
+        seq, kind = frame.seq, frame.type
         if kind == "EST":  # whoever sends it and whatever its fields: stopping is always allowed
             self.estopped = True
             self.target = self.q.copy()
@@ -333,9 +333,9 @@ def loop(device: Device, clients: list, watchdog: Watchdog, server: socket.socke
         readers = [c.read_fd for c in clients] + watchdog.fds() + ([server] if server is not None else [])
         writers = [c.write_fd for c in clients if c.due(now)]
         try:
-            readable, writable, _ = select.select(readers, writers, [], timeout)
+            readable, _, _ = select.select(readers, writers, [], timeout)
         except (InterruptedError, ValueError, OSError):
-            readable, writable = [], []
+            readable = []
         watchdog.check(readable)
         if server is not None and server in readable:
             accept(device, server, clients, max_clients, idle_timeout)

@@ -807,8 +807,6 @@ def _resample_validate(got, want, joints_in, max_speed, rate_hz):
 
 
 def _resample_cases():
-    from ..hardware.link import resample  # noqa: F401 - the reference lives with the link
-
     rng = _rng("resample")
     arm = ARMS[0]
     speed = np.array([math.radians(60.0), 100.0, 150.0, math.radians(90.0)])
