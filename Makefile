@@ -18,6 +18,9 @@ $(STAMP): pyproject.toml requirements.txt setup.py $(COMPILED_SOURCES)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	@# Students are served this environment: nbgrader's instructor panels stay off (its CLI grades, lessons/README.md).
+	@for plugin in create-assignment formgrader course-list; do \
+	  $(VENV)/bin/jupyter labextension disable --level=sys_prefix @jupyter/nbgrader:$$plugin >/dev/null 2>&1 || true; done
 	@touch $(STAMP)
 
 ## Open JupyterLab on the welcome notebook, on 127.0.0.1 only. It serves classroom/: the notebooks and the
