@@ -53,9 +53,11 @@ def test_arm_links_follow_the_kinematics(arm, rng):
 
 def test_arrow_points_along_its_vector():
     commands = ms.arrow_commands("a", [100, 200, 300], [0, 0, -50], 0xFF0000)
-    shaft, head = commands[1].matrix, commands[3].matrix
+    shaft, head = commands[2].matrix, commands[3].matrix
     assert head[2, 3] < shaft[2, 3] < 0.3  # pointing down from the origin
-    np.testing.assert_allclose(head[:3, 1], [0, 0, -1], atol=1e-12)
+    np.testing.assert_allclose(head[:3, 1] / np.linalg.norm(head[:3, 1]), [0, 0, -1], atol=1e-12)
+    lengths = {c.path.lower(): np.linalg.norm(c.matrix[:3, 1]) for c in commands[2:]}
+    assert sum(lengths.values()) == pytest.approx(0.050)  # the unit-long parts scaled to the vector's 50 mm
 
 
 def test_scene_state_compacts_and_deletes_subtrees():

@@ -64,11 +64,9 @@ def test_vector_explorer_opens_on_a_printed_repel_and_a_corrected_turn():
 
 
 def arrow_length_mm(viewer, name):
-    """Drawn length of an arrow: its shaft's length plus its head's (meshcat cylinders are along y)."""
-    paths = scene_objects(viewer)
-    shaft = paths[f"/cylplan/vectors/{name}/shaft"]["object"]["geometries"][0]["height"]
-    head = paths[f"/cylplan/vectors/{name}/head"]["object"]["geometries"][0]["height"]
-    return 1000.0 * (shaft + head)
+    """Drawn length of an arrow: its shaft's and its head's (unit-long parts scaled by their transforms)."""
+    transforms = {p: c["matrix"] for p, c in scene_paths(viewer).items() if c["type"] == "set_transform"}
+    return ms.arrow_lengths(transforms, name)
 
 
 def test_vectors_are_drawn_at_the_chosen_scale_over_everything():
@@ -326,3 +324,18 @@ def test_each_notebook_quiz_says_right_and_wrong(notebook):
             wrong = float(question.answer) + 10 * max(question.tolerance, 1.0)
             assert "type a number" in q.answer(k, "twelve")
         assert "not quite" in q.answer(k, wrong) and html.escape(question.why)[:20] in q.feedback[k].value
+
+
+def test_step_explorer_moves_its_arrows_instead_of_replacing_them(six):
+    """Scrubbing redraws by transforms: the arrows' objects stay (no shader recompiles in the page)."""
+    scene, result = six
+    explorer = W.StepExplorer(scene, result)
+    k = next(r.index for r in result.trace if r.repels)
+    explorer.step.value = k
+    before = scene_objects(explorer.viewer)
+    explorer.step.value = k + 1
+    after = scene_objects(explorer.viewer)
+    assert after["/cylplan/vectors/attract/shaft"] == before["/cylplan/vectors/attract/shaft"]
+    record = explorer.record()
+    assert arrow_length_mm(explorer.viewer, "attract") == pytest.approx(explorer.unit.value)
+    assert all(f"/cylplan/vectors/repel_{i}/head" in after for i, _ in record.repels)

@@ -11,6 +11,8 @@ rotated to stand on z.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from meshcat import geometry as g
 from meshcat.animation import Animation
@@ -78,6 +80,17 @@ def obstacle_commands(scene) -> list:
 def obstacle_transform(x: float, y: float, height: float) -> np.ndarray:
     """Stand a meshcat cylinder (along +y, centred) on the floor at (x, y)."""
     return _translation([x, y, height / 2.0]) @ STAND_ON_Z
+
+
+def resize_obstacle_commands(index: int, c) -> list:
+    """Redraw obstacle ``index`` as the cylinder ``c`` (a new radius or height)."""
+    path = _path(ROOT, "obstacles", index)
+    return [SetObject(g.Cylinder(float(_m(c.height)), float(_m(c.radius))), _material(COLOURS["obstacle"]), path),
+            SetTransform(obstacle_transform(c.x, c.y, c.height), path)]
+
+
+def delete_vector_command(name: str) -> Delete:
+    return Delete(_path(ROOT, "vectors", name))
 
 
 def move_obstacle_commands(index: int, x: float, y: float, height: float) -> list:
@@ -269,6 +282,23 @@ UNIT_MM = 120.0
 MAX_UNITS = 4.0  # longer vectors (the repel weight is unbounded at contact) are drawn at this many units
 
 
+@dataclass(frozen=True)
+class Arrow:
+    """One arrow to draw: from ``origin`` along ``vector`` (mm), ``length`` mm long, ``radius`` mm thick."""
+
+    name: str
+    origin: tuple
+    vector: tuple
+    colour: int
+    length: float
+    radius: float = 6.0
+    on_top: bool = True
+
+    @property
+    def path(self) -> Path:
+        return _path(ROOT, "vectors", self.name)
+
+
 def arrow_commands(name: str, origin, vector, colour: int, length_mm: float | None = None,
                    shaft_radius_mm: float = 6.0, on_top: bool = True) -> list:
     """An arrow (meshcat has none): a shaft cylinder and a cone, from ``origin`` along ``vector`` (mm).
@@ -276,32 +306,49 @@ def arrow_commands(name: str, origin, vector, colour: int, length_mm: float | No
     ``length_mm`` draws the direction at that length; by default the vector's own length.
     ``on_top`` switches the depth test off, so no column or obstacle hides the arrow.
     """
-    origin = np.asarray(origin, dtype=float)
-    vector = np.asarray(vector, dtype=float)
-    norm = float(np.linalg.norm(vector))
-    path = _path(ROOT, "vectors", name)
+    norm = float(np.linalg.norm(np.asarray(vector, dtype=float)))
     if norm < 1e-12:
-        return [Delete(path)]
-    length = length_mm if length_mm is not None else norm
-    head = min(6.0 * shaft_radius_mm, 0.4 * length)
-    shaft = max(length - head, 1e-3)
-    rotation = _rotation_y_to(vector / norm)
-    base = np.eye(4)
-    base[:3, :3] = rotation
-    base[:3, 3] = _m(origin)
-    shaft_t, head_t = base.copy(), base.copy()
-    shaft_t[:3, 3] += rotation[:, 1] * float(_m(shaft / 2))
-    head_t[:3, 3] += rotation[:, 1] * float(_m(shaft + head / 2))
-    extra = {"depthTest": False, "transparent": True} if on_top else {}
-    material = g.MeshLambertMaterial(color=colour, **extra)
-    return [
-        SetObject(g.Cylinder(float(_m(shaft)), float(_m(shaft_radius_mm))), material,
-                  _path(ROOT, "vectors", name, "shaft")),
-        SetTransform(shaft_t, _path(ROOT, "vectors", name, "shaft")),
-        SetObject(g.Cylinder(float(_m(head)), radiusTop=0.0, radiusBottom=float(_m(2.4 * shaft_radius_mm))), material,
-                  _path(ROOT, "vectors", name, "head")),
-        SetTransform(head_t, _path(ROOT, "vectors", name, "head")),
-    ]
+        return [Delete(_path(ROOT, "vectors", name))]
+    arrow = Arrow(name, tuple(np.asarray(origin, dtype=float)), tuple(np.asarray(vector, dtype=float)), colour,
+                  norm if length_mm is None else float(length_mm), shaft_radius_mm, on_top)
+    return arrow_object_commands(arrow) + arrow_move_commands(arrow)
+
+
+def arrow_object_commands(arrow: Arrow) -> list:
+    """The arrow's two parts, each one metre long along meshcat's y: ``arrow_move_commands`` scales them.
+
+    Moving and scaling the same objects, rather than replacing them, spares
+    three.js a shader compile per redraw (100 ms a frame in software WebGL).
+    """
+    extra = {"depthTest": False, "transparent": True} if arrow.on_top else {}
+    material = g.MeshLambertMaterial(color=arrow.colour, **extra)
+    shaft = g.Cylinder(1.0, float(_m(arrow.radius)))
+    head = g.Cylinder(1.0, radiusTop=0.0, radiusBottom=float(_m(2.4 * arrow.radius)))
+    return [SetObject(shaft, material, arrow.path.append("shaft")), SetObject(head, material, arrow.path.append("head"))]
+
+
+def arrow_move_commands(arrow: Arrow) -> list:
+    """Place and scale an arrow's parts (drawn by ``arrow_object_commands``) for its origin, vector and length."""
+    vector = np.asarray(arrow.vector, dtype=float)
+    rotation = _rotation_y_to(vector / np.linalg.norm(vector))
+    head = min(6.0 * arrow.radius, 0.4 * arrow.length)
+    shaft = max(arrow.length - head, 1e-3)
+    commands = []
+    for part, length, start in (("shaft", shaft, 0.0), ("head", head, shaft)):
+        t = np.eye(4)
+        t[:3, :3] = rotation @ np.diag([1.0, float(_m(length)), 1.0])
+        t[:3, 3] = _m(np.asarray(arrow.origin, dtype=float)) + rotation[:, 1] * float(_m(start + length / 2))
+        commands.append(SetTransform(t, arrow.path.append(part)))
+    return commands
+
+
+def arrow_lengths(commands_by_path: dict, name: str) -> float:
+    """The drawn length (mm) of arrow ``name`` from its parts' transforms (for tests and readouts)."""
+    total = 0.0
+    for part in ("shaft", "head"):
+        matrix = np.asarray(commands_by_path[f"{ROOT}/vectors/{name}/{part}"], dtype=float).reshape(4, 4).T
+        total += float(np.linalg.norm(matrix[:3, 1])) * 1000.0
+    return total
 
 
 def drawn_length(vector, unit, unit_mm: float = UNIT_MM) -> float:
@@ -309,25 +356,31 @@ def drawn_length(vector, unit, unit_mm: float = UNIT_MM) -> float:
     return unit_mm * min(MAX_UNITS, float(np.linalg.norm(vector)) / max(float(unit), 1e-12))
 
 
-def step_vector_commands(record, unit_mm: float = UNIT_MM) -> list:
-    """The vectors of one planner step (a ``StepRecord``) at a scale one can read.
+def step_arrows(record, unit_mm: float = UNIT_MM) -> list[Arrow]:
+    """The arrows of one planner step (a ``StepRecord``) at a scale one can read.
 
     Every vector is measured in units of the attract vector (one unit in the
     corrected field, which normalises it; |P_h P_g| mm in the printed one), so
     both fields are drawn alike: ``unit_mm`` millimetres per unit. The step's
-    direction R/|R| is drawn one unit long (its real length α is 2 or 12 mm).
+    direction R/|R| is drawn 0.55 units long (its real length α is 2 or 12 mm).
     """
-    commands = [Delete(_path(ROOT, "vectors"))]
     unit = float(np.linalg.norm(record.attract))
-    commands += arrow_commands("attract", record.point, record.attract, COLOURS["attract"], drawn_length(
-        record.attract, unit, unit_mm), shaft_radius_mm=7.0)
-    for i, v in record.repels:
-        commands += arrow_commands(f"repel_{i}", record.point, v, COLOURS["repel"], drawn_length(v, unit, unit_mm),
-                                   shaft_radius_mm=7.0)
-    commands += arrow_commands("resultant", record.point, record.resultant, COLOURS["resultant"],
-                               drawn_length(record.resultant, unit, unit_mm), shaft_radius_mm=5.0)
-    commands += arrow_commands("step", record.point, record.resultant, COLOURS["step"], 0.55 * unit_mm,
-                               shaft_radius_mm=9.0)
+    p = tuple(np.asarray(record.point, dtype=float))
+    arrows = [Arrow("attract", p, tuple(record.attract), COLOURS["attract"], drawn_length(record.attract, unit, unit_mm),
+                    7.0)]
+    arrows += [Arrow(f"repel_{i}", p, tuple(v), COLOURS["repel"], drawn_length(v, unit, unit_mm), 7.0)
+               for i, v in record.repels]
+    arrows += [Arrow("resultant", p, tuple(record.resultant), COLOURS["resultant"],
+                     drawn_length(record.resultant, unit, unit_mm), 5.0),
+               Arrow("step", p, tuple(record.resultant), COLOURS["step"], 0.55 * unit_mm, 9.0)]
+    return [a for a in arrows if np.linalg.norm(a.vector) > 1e-12 and a.length > 1e-9]
+
+
+def step_vector_commands(record, unit_mm: float = UNIT_MM) -> list:
+    """All the arrows of one step drawn from nothing (``Viewer.show_step`` moves existing ones instead)."""
+    commands = [Delete(_path(ROOT, "vectors"))]
+    for arrow in step_arrows(record, unit_mm):
+        commands += arrow_object_commands(arrow) + arrow_move_commands(arrow)
     return commands
 
 

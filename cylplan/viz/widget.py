@@ -39,6 +39,7 @@ class Viewer(anywidget.AnyWidget):
         self._legend_scene: list = []
         self._legend_vectors: list = []
         self._virtual_goals_drawn = 0
+        self._arrows: dict = {}  #: name -> (colour, radius, on_top) of each arrow drawn
         self.sent_commands = 0
         self.on_msg(self._on_message)
         if scene is not None:
@@ -77,6 +78,7 @@ class Viewer(anywidget.AnyWidget):
                 q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(scene.arm.ik(scene.start), 0.0)
             position, target = ms.camera_for(scene, q, elevation_deg=elevation_deg, points=focus)
             self.camera_target = ms.camera_target_local(target)
+        self._arrows = {}
         commands = [ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=False)
         self.apply(commands + (ms.camera_commands(position) if reframe else []))
         self.labels = ms.obstacle_labels(scene)
@@ -86,32 +88,45 @@ class Viewer(anywidget.AnyWidget):
         self._legend_scene = ms.legend(*keys)
         self.legend = self._legend_scene + self._legend_vectors
 
+    def update_scene(self, scene, q=None) -> bool:
+        """Redraw only what changed since the last scene: obstacles moved or resized, markers, the arm.
+
+        Returns False (and draws nothing) when the scenes differ in their arm or
+        number of obstacles: then call ``show_scene``.
+        """
+        old = self.scene
+        if old is None or len(old.obstacles) != len(scene.obstacles) or old.arm != scene.arm:
+            return False
+        commands = []
+        for i, (a, b) in enumerate(zip(old.obstacles, scene.obstacles)):
+            if (a.radius, a.height) != (b.radius, b.height):
+                commands += ms.resize_obstacle_commands(i, b)
+            elif (a.x, a.y) != (b.x, b.y):
+                commands += ms.move_obstacle_commands(i, b.x, b.y, b.height)
+        if q is None:
+            q = np.append(scene.arm.ik(scene.start), 0.0)
+        commands += ms.arm_pose_commands(scene.arm, q)
+        self.scene = scene
+        self.apply(commands)
+        self.labels = ms.obstacle_labels(scene)
+        return True
+
     def update_plan(self, scene, plan) -> None:
         """Redraw only what a replan changes: moved obstacles, the markers and the path (the scene editor's drag).
 
         Everything else (floor, workspace, arm, camera) stays as drawn, so a
         drag sends a few kilobytes per move instead of the whole scene.
         """
-        old = self.scene
-        if old is None or len(old.obstacles) != len(scene.obstacles) or old.arm != scene.arm:
+        q = plan.joints[0] if len(plan.joints) else None
+        if not self.update_scene(scene, q):
             self.show_scene(scene, plan)
             return
-        commands = []
-        for i, (a, b) in enumerate(zip(old.obstacles, scene.obstacles)):
-            if (a.radius, a.height) != (b.radius, b.height):
-                self.show_scene(scene, plan, reframe=False)
-                return
-            if (a.x, a.y) != (b.x, b.y):
-                commands += ms.move_obstacle_commands(i, b.x, b.y, b.height)
         if len(plan.virtual_goals) == self._virtual_goals_drawn:
-            commands += ms.marker_move_commands(scene, plan.virtual_goals)
+            commands = ms.marker_move_commands(scene, plan.virtual_goals)
         else:
-            commands += ms.marker_commands(scene, plan.virtual_goals)
-        commands += ms.path_commands(plan.points)
+            commands = ms.marker_commands(scene, plan.virtual_goals)
         self._virtual_goals_drawn = len(plan.virtual_goals)
-        self.scene = scene
-        self.apply(commands)
-        self.labels = ms.obstacle_labels(scene)
+        self.apply(commands + ms.path_commands(plan.points))
 
     def show_pipelines(self, scene, corrected, paper, first_collision: int | None) -> None:
         """The corrected path (dark) and the paper pipeline's path (magenta) in one view.
@@ -151,8 +166,24 @@ class Viewer(anywidget.AnyWidget):
         self.apply(ms.marker_commands(scene, virtual_goals))
 
     def show_step(self, record, arm_joints=None, unit_mm: float = ms.UNIT_MM, visible: bool = True) -> None:
-        """The vectors of one planner step, ``unit_mm`` per unit (and, if given, the arm at that step)."""
-        commands = ms.step_vector_commands(record, unit_mm=unit_mm) + [ms.vectors_visible_command(visible)]
+        """The vectors of one planner step, ``unit_mm`` per unit (and, if given, the arm at that step).
+
+        Arrows drawn before are moved and scaled, not replaced; only arrows
+        that appear or go are created or deleted.
+        """
+        arrows = ms.step_arrows(record, unit_mm=unit_mm)
+        wanted = {a.name for a in arrows}
+        commands = []
+        for name in [n for n in self._arrows if n not in wanted]:
+            commands.append(ms.delete_vector_command(name))
+            del self._arrows[name]
+        for arrow in arrows:
+            key = (arrow.colour, arrow.radius, arrow.on_top)
+            if self._arrows.get(arrow.name) != key:
+                commands += ms.arrow_object_commands(arrow)
+                self._arrows[arrow.name] = key
+            commands += ms.arrow_move_commands(arrow)
+        commands.append(ms.vectors_visible_command(visible))
         if arm_joints is not None:
             commands += ms.arm_pose_commands(self._scene().arm, arm_joints)
         self.apply(commands)

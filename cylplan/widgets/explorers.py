@@ -163,8 +163,10 @@ class VectorExplorer(widgets.VBox):
             focus = np.array([scene.start - reach, scene.start + reach, scene.goal,
                               [c.x - c.radius, c.y - c.radius, 0.0], [c.x + c.radius, c.y + c.radius, c.height]])
             self.viewer.show_scene(scene, workspace=False, reframe=True, elevation_deg=60.0, focus=focus)
-        else:
+        elif not self.viewer.update_scene(scene):
             self.viewer.show_scene(scene, workspace=False, reframe=False)
+        else:
+            self.viewer.apply(ms.marker_move_commands(scene))
         self.viewer.show_step(shown, unit_mm=self.controls["unit"].value, visible=self.show_vectors.value)
         rows = []
         for mode, r in self.records.items():
