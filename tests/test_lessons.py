@@ -232,3 +232,26 @@ def test_an_answer_that_calls_the_library_is_refused():
 def test_partial_credit_is_the_share_of_cases_right():
     feedback = check("fk", lambda q, arm: fk_ok(q, cylplan.Arm()))  # right on the default arm only
     assert 0.2 < feedback.score < 0.5 and feedback.points(2) == pytest.approx(2 * feedback.score, abs=1e-3)
+
+
+def test_a_students_own_helper_may_share_a_library_name():
+    ik = SOLUTIONS["ik"]  # the student's own ik from lesson 01, not cylplan's
+
+    def in_workspace(p, arm):
+        if p[0] ** 2 + p[1] ** 2 < arm.a2 ** 2:
+            return False
+        q = ik(p, arm)
+        limits = (arm.q1_limits, arm.q2_limits, arm.q3_limits)
+        return bool(all(low <= v <= high for v, (low, high) in zip(q, limits)))
+    assert check("in_workspace", in_workspace).passed
+    assert "calls ik" in check("in_workspace", lambda p, arm: bool(arm.in_workspace(p)) and arm.ik(p) is not None).message
+
+
+def test_reviewers_findings_stay_fixed():
+    frame = SOLUTIONS["frame"]
+    assert "as bytes" in check("frame", lambda s, k, f: frame(s, k, f).decode()).message
+    no_margin = check("cone_keeps", lambda h, g, c, gamma, m: SOLUTIONS["cone_keeps"](h, g, c, gamma, 0.0))
+    assert not no_margin.passed and "margin is left out" in no_margin.message
+    from cylplan.lessons.exercises import REGISTRY
+    labels = [c.label for c in REGISTRY["in_workspace"].cases()]
+    assert "1 mm inside a tangent sector edge" in labels and "1 mm outside a tangent sector edge" in labels

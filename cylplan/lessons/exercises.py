@@ -161,8 +161,9 @@ def _inside_cases():
                 edge = arm.fk([q1, mid2, reach])
                 tangent = arm.fk([q1, mid2, reach + 1.0]) - edge
                 normal = np.array([tangent[1], -tangent[0], 0.0]) / np.linalg.norm(tangent[:2]) * sign
-                cases.append(Case((edge - 1.0 * normal, arm), "1 mm inside a tangent sector edge"))
-                cases.append(Case((edge + 1.0 * normal, arm), "1 mm outside a tangent sector edge"))
+                for point in (edge - 1.0 * normal, edge + 1.0 * normal):
+                    side = "inside" if arm.in_workspace(point) else "outside"
+                    cases.append(Case((point, arm), f"1 mm {side} a tangent sector edge"))
             # Between the tangent edge and the radial line through its end: a radial-edge answer gets it wrong.
             near = arm.fk([q1 - sign * 0.5 * (arm.a2 / (arm.d4 + l3 + 50.0)), mid2, l3 + 50.0])
             cases.append(Case((near, arm), "between a tangent edge and the radial line"))
@@ -390,15 +391,32 @@ def _cone_reference(p_h, p_g, cylinder, gamma_h, margin):
 def _cone_cases():
     rng = _rng("cone_keeps")
     cases = []
-    while len(cases) < 60:
+    margin_cases = 0
+    while len(cases) < 60 or margin_cases < 4:
         row = (float(rng.uniform(-500, 0)), float(rng.uniform(-400, 400)), float(rng.uniform(20, 80)),
                float(rng.uniform(100, 600)))
         a, b = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
         gamma = math.radians(float(rng.choice([15.0, 30.0, 60.0])))
+        margin = 25.0
+        with_margin = _cone_reference(a, b, row, gamma, margin)
+        if with_margin != _cone_reference(a, b, row, gamma, 0.0):
+            if margin_cases < 4:
+                cases.append(Case((a, b, row, gamma, margin), "kept only because of the margin"))
+                margin_cases += 1
+            continue
+        if len(cases) >= 60:
+            continue
         hit = np.isfinite(collision.segment_entry(a, b, _cylinder_row(row), 5.0)[0][0])
         if hit or len(cases) % 2:
             cases.append(Case((a, b, row, gamma, 5.0), "a motion that hits the obstacle" if hit else "random case"))
     return cases
+
+
+def _cone_judge(got, want):
+    if got == want:
+        return None
+    return ("this obstacle may be in the way (and one the motion hits must always be kept): keep it" if want else
+            "this obstacle lies outside the cone, less its angular radius: it may be dropped")
 
 
 def _printed_cone(p_h, p_g, cylinder, gamma_h, margin):
@@ -414,13 +432,15 @@ def _centre_angle(p_h, p_g, cylinder, gamma_h, margin):
 CONE_KEEPS = Exercise(
     name="cone_keeps", lesson="lesson-04-collisions", title="the cone of eq. (22), corrected",
     signature="cone_keeps(p_h, p_g, cylinder, gamma_h, margin) -> True if the obstacle (x, y, R, H) may be in the way",
-    cases=_cone_cases, expected=_cone_reference, judge=same("an obstacle the motion hits must always be kept"),
+    cases=_cone_cases, expected=_cone_reference, judge=_cone_judge,
     accept=boolean, forbidden=frozenset({"ee_cone_select", "ee_cone_select_paper", "cone_one"}),
     mistakes=(
         Mistake("this is the printed eq. (22): the 3-D angle to the obstacle's base point drops obstacles the "
                 "motion hits.", _printed_cone),
         Mistake("the angle is measured to the axis only: subtract the angular radius asin((R + F)/d), or wide "
                 "obstacles at the cone's edge are dropped.", _centre_angle),
+        Mistake("the margin is left out: the obstacle's radius is R + margin.",
+                lambda h, g, c, gamma, m: _cone_reference(h, g, c, gamma, 0.0)),
     ))
 
 
@@ -705,6 +725,12 @@ def _eq28_cases():
     return cases
 
 
+def _worst_point(got, want) -> str:
+    k = int(np.argmax(np.abs(got - want)))
+    return (f"off by {math.degrees(abs(got[k] - want[k])):.3g}° at point {k}: q1 = {got[k]:.4f} rad there, "
+            f"expected {want[k]:.4f} rad")
+
+
 def _unsigned(points, arm):
     points = np.asarray(points, dtype=float)
     q1 = [float(arm.ik(points[0], check=False)[0])]
@@ -729,8 +755,7 @@ Q1_BY_EQ28 = Exercise(
               "polar-angle increments",
     cases=_eq28_cases, expected=_eq28_reference,
     judge=lambda got, want: (f"returned {len(got)} values for {len(want)} points" if got.shape != want.shape else
-                             None if np.abs(got - want).max() < 1e-6 else
-                             f"off by {math.degrees(float(np.abs(got - want).max())):.3g}° at some point"),
+                             None if np.abs(got - want).max() < 1e-6 else _worst_point(got, want)),
     accept=_vector_n, forbidden=frozenset({"paper_joint_solve", "q1_increment_paper", "exact_joint_solve"}),
     mistakes=(
         Mistake("the increments are unsigned, as eq. (28) is printed: q1 can only grow. Sign each increment by "
@@ -857,7 +882,7 @@ def _frame_expected(seq, kind, fields):
 
 def _frame_accept(value):
     if isinstance(value, str):
-        return value.encode("ascii", errors="replace")
+        raise WrongType("returned text; a frame goes on the wire as bytes: return b'…' or text.encode('ascii')")
     if isinstance(value, (bytes, bytearray)):
         return bytes(value)
     raise WrongType(f"returned {type(value).__name__}; it should return the frame as bytes or text")

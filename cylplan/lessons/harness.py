@@ -192,8 +192,22 @@ def matches(got, predicted) -> bool:
 _COMMON_METHODS = set(dir(str)) | set(dir(bytes)) | set(dir(list)) | set(dir(dict)) | set(dir(np.ndarray))
 
 
+def _is_cylplan(value) -> bool:
+    """Is this one of cylplan's own functions, classes or modules (not a student's function of the same name)?"""
+    module = getattr(value, "__module__", None) if not isinstance(value, types.ModuleType) else value.__name__
+    return str(module or "").startswith("cylplan")
+
+
 def library_calls(function, forbidden) -> set[str]:
-    """The forbidden names a function uses; a common method name counts only if it resolves to cylplan's."""
+    """The forbidden cylplan functions an answer uses.
+
+    A plain name (``ik(p, arm)``) counts only when it resolves, in the
+    function's globals or closure, to cylplan's own object, so a student's
+    helper that happens to share the name is fine. An attribute
+    (``arm.ik(p)``, ``vectors.repel_paper``) counts by its name, except a
+    name that is also an everyday method (``"abc".encode()``), which counts
+    only when the answer also uses a cylplan module.
+    """
     found = set()
     scope = dict(getattr(function, "__globals__", {}))
     code = getattr(function, "__code__", None)
@@ -202,13 +216,39 @@ def library_calls(function, forbidden) -> set[str]:
             scope[name] = cell.cell_contents  # a name the function takes from an enclosing function
         except ValueError:
             pass
-    for name in names_used(function) & set(forbidden):
-        if name in _COMMON_METHODS:
-            target = scope.get(name)
-            if not (callable(target) and str(getattr(target, "__module__", "")).startswith("cylplan")):
-                continue
-        found.add(name)
+    plain, attributes = _loaded_names(function)
+    uses_cylplan_module = any(isinstance(scope.get(n), types.ModuleType) and _is_cylplan(scope.get(n))
+                              for n in plain)
+    for name in set(forbidden):
+        if name in plain and _is_cylplan(scope.get(name)):
+            found.add(name)
+        elif name in attributes and (name not in _COMMON_METHODS or uses_cylplan_module):
+            found.add(name)
     return found
+
+
+def _codes(function):
+    stack = [getattr(function, "__code__", None)]
+    while stack:
+        code = stack.pop()
+        if code is None:
+            continue
+        yield code
+        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
+
+
+def _loaded_names(function) -> tuple[set[str], set[str]]:
+    """(names loaded as globals or from a closure, names loaded as attributes) anywhere in the function."""
+    import dis
+
+    plain, attributes = set(), set()
+    for code in _codes(function):
+        for instruction in dis.get_instructions(code):
+            if instruction.opname in ("LOAD_GLOBAL", "LOAD_NAME", "LOAD_DEREF", "LOAD_CLASSDEREF"):
+                plain.add(str(instruction.argval))
+            elif instruction.opname in ("LOAD_ATTR", "LOAD_METHOD", "IMPORT_FROM"):
+                attributes.add(str(instruction.argval))
+    return plain, attributes
 
 
 def names_used(function) -> set[str]:
@@ -285,8 +325,9 @@ def _diagnose(exercise: Exercise, wrong, answers) -> str:
     """The sentence of the known mistake that best explains the answers.
 
     A candidate must reproduce the first five wrong answers; among those, the
-    one that reproduces the most of up to 60 answers spread over all the cases
-    wins (so "tests only the ends" does not hide "samples 11 points").
+    one that reproduces the most (and at least 90 %) of up to 60 answers spread
+    over all the cases wins (so "tests only the ends" does not hide "samples 11
+    points", and a nearly right answer is not told it made a bigger mistake).
     """
     first = [(case, got) for case, got, _ in wrong[:5] if got is not None]
     if not first:
@@ -297,7 +338,7 @@ def _diagnose(exercise: Exercise, wrong, answers) -> str:
         if not all(_predicts(mistake, case, got) for case, got in first):
             continue
         count = sum(_predicts(mistake, case, got) for case, got in spread)
-        if count > best_count:
+        if count > best_count and count >= 0.9 * len(spread):
             best, best_count = mistake, count
     return "Looks like " + best.sentence if best is not None else ""
 

@@ -21,7 +21,10 @@ from cylplan.lessons import check
 # `cylinders` is a list of `cylplan.Cylinder` (with `.x`, `.y`, `.radius`, `.height`).
 # Return a proper V_g, or `None` if there is none. Search as eq. (25) does, from a point m on
 # the segment along lines toward the outer circle of W, but do better than the paper: move m
-# along the segment (eq. 27 as corrected), and try more than the radial line.
+# along the segment (eq. 27 as corrected), and search in more directions than the radial
+# one: the perpendiculars to the motion, and, with an arm whose q1 range exceeds 180°, any
+# direction all the way round (the checker uses such an arm too). `body_hits` returns one
+# True/False per obstacle row: ask `.any()` of it.
 
 # %% solution="virtual_goal"
 def virtual_goal(p_h, p_g, arm, cylinders):
@@ -43,7 +46,8 @@ def virtual_goal(p_h, p_g, arm, cylinders):
     for n_d in (0.5, 0.35, 0.65, 0.2, 0.8, 0.1, 0.9):
         m = p_h + n_d * (p_g - p_h)
         across = np.array([-along[1], along[0]])
-        for d in (m[:2], across, -across):
+        turns = [np.array([np.cos(a), np.sin(a)]) for a in np.radians(np.arange(0, 360, 15))]
+        for d in (m[:2], across, -across, *turns):
             d = d / np.linalg.norm(d)
             b = m[:2] @ d
             s = -b + np.sqrt(b * b - (m[:2] @ m[:2] - r_out ** 2))
