@@ -46,7 +46,8 @@ def virtual_goal(p_h, p_g, arm, cylinders):
     for n_d in (0.5, 0.35, 0.65, 0.2, 0.8, 0.1, 0.9):
         m = p_h + n_d * (p_g - p_h)
         across = np.array([-along[1], along[0]])
-        turns = [np.array([np.cos(a), np.sin(a)]) for a in np.radians(np.arange(0, 360, 15))]
+        angles = np.radians(np.arange(0, 360, 15))
+        turns = [np.array([np.cos(a), np.sin(a)]) for a in angles]
         for d in (m[:2], across, -across, *turns):
             d = d / np.linalg.norm(d)
             b = m[:2] @ d
