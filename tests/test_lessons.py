@@ -7,6 +7,7 @@ autograder would; the wrong ones are what students write.
 import json
 import math
 import pathlib
+import sys
 
 import numpy as np
 import pytest
@@ -213,6 +214,7 @@ def test_what_a_function_returns_or_raises_becomes_a_sentence():
     assert "shape (4,)" in check("fk", lambda q, arm: np.zeros(4)).message
     assert "forget to return" in check("fk", lambda q, arm: None).message
     assert "raised ZeroDivisionError" in check("fk", lambda q, arm: 1 / 0).message
+    assert "raised SystemExit" in check("fk", lambda q, arm: sys.exit(1)).message  # the autograder's kernel survives
     assert "True or False" in check("in_workspace", lambda p, arm: "yes").message
     not_yet = check("fk", lambda q, arm: (_ for _ in ()).throw(NotImplementedError()))
     assert not not_yet.attempted and "not attempted" in str(not_yet)

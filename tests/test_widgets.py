@@ -65,8 +65,12 @@ def test_vector_explorer_opens_on_a_printed_repel_and_a_corrected_turn():
 
 def arrow_length_mm(viewer, name):
     """Drawn length of an arrow: its shaft's and its head's (unit-long parts scaled by their transforms)."""
-    transforms = {p: c["matrix"] for p, c in scene_paths(viewer).items() if c["type"] == "set_transform"}
-    return ms.arrow_lengths(transforms, name)
+    paths = scene_paths(viewer)
+    total = 0.0
+    for part in ("shaft", "head"):
+        matrix = np.asarray(paths[f"/cylplan/vectors/{name}/{part}"]["matrix"], dtype=float).reshape(4, 4).T
+        total += float(np.linalg.norm(matrix[:3, 1])) * 1000.0  # the part is 1 m long along its y, scaled
+    return total
 
 
 def test_vectors_are_drawn_at_the_chosen_scale_over_everything():

@@ -287,7 +287,9 @@ def run(exercise: Exercise, function) -> Feedback:
         except NotImplementedError:
             return Feedback(name, False, False, 0.0, "not attempted: the function still raises NotImplementedError; "
                                                      "write its body")
-        except Exception as error:  # noqa: BLE001 - a student's bug: a sentence, never a traceback
+        except KeyboardInterrupt:
+            raise
+        except BaseException as error:  # noqa: BLE001 - a student's bug (even sys.exit()): a sentence, not a traceback
             wrong.append((case, None, f"it raised {type(error).__name__}: {_clip(str(error))}"))
             continue
         try:

@@ -35,7 +35,11 @@ class GoalCase:
 
 
 def core_interval(arm, p_h, p_g) -> tuple[float, float] | None:
-    """Where the top view of P_h→P_g is inside the circle r_inner: (t_in, t_out), or None."""
+    """Where the top view of P_h→P_g is inside the circle r_inner: (t_in, t_out), or None.
+
+    The exact form of the paper's r(t) < r_ib test on the line of eq. (15),
+    which samples t = 0, 0.1, …, 1 instead (errata item 22).
+    """
     r = arm.workspace_bounds().r_inner
     a, d = np.asarray(p_h, dtype=float)[:2], (np.asarray(p_g, dtype=float) - np.asarray(p_h, dtype=float))[:2]
     qa, qb, qc = float(d @ d), float(a @ d), float(a @ a) - r * r

@@ -89,8 +89,21 @@ def resize_obstacle_commands(index: int, c) -> list:
             SetTransform(obstacle_transform(c.x, c.y, c.height), path)]
 
 
-def delete_vector_command(name: str) -> Delete:
+def delete_vector_command(name: str = "") -> Delete:
+    """Delete one arrow, or (no name) every vector."""
     return Delete(_path(ROOT, "vectors", name))
+
+
+def delete_marker_command(name: str) -> Delete:
+    return Delete(_path(ROOT, "markers", name))
+
+
+def translucent_cylinder_commands(name: str, x: float, y: float, z_bottom: float, radius: float, height: float,
+                                  colour: int, opacity: float) -> list:
+    """An upright see-through cylinder (mm): a grown obstacle, the unreachable core."""
+    path = _path(ROOT, name)
+    return [SetObject(g.Cylinder(float(_m(height)), float(_m(radius))), _material(colour, opacity), path),
+            SetTransform(_translation([x, y, z_bottom + height / 2.0]) @ STAND_ON_Z, path)]
 
 
 def move_obstacle_commands(index: int, x: float, y: float, height: float) -> list:
@@ -342,15 +355,6 @@ def arrow_move_commands(arrow: Arrow) -> list:
     return commands
 
 
-def arrow_lengths(commands_by_path: dict, name: str) -> float:
-    """The drawn length (mm) of arrow ``name`` from its parts' transforms (for tests and readouts)."""
-    total = 0.0
-    for part in ("shaft", "head"):
-        matrix = np.asarray(commands_by_path[f"{ROOT}/vectors/{name}/{part}"], dtype=float).reshape(4, 4).T
-        total += float(np.linalg.norm(matrix[:3, 1])) * 1000.0
-    return total
-
-
 def drawn_length(vector, unit, unit_mm: float = UNIT_MM) -> float:
     """The drawn length of ``vector`` when ``unit`` is one unit long: ``unit_mm`` per unit, at most MAX_UNITS."""
     return unit_mm * min(MAX_UNITS, float(np.linalg.norm(vector)) / max(float(unit), 1e-12))
@@ -374,14 +378,6 @@ def step_arrows(record, unit_mm: float = UNIT_MM) -> list[Arrow]:
                      drawn_length(record.resultant, unit, unit_mm), 5.0),
                Arrow("step", p, tuple(record.resultant), COLOURS["step"], 0.55 * unit_mm, 9.0)]
     return [a for a in arrows if np.linalg.norm(a.vector) > 1e-12 and a.length > 1e-9]
-
-
-def step_vector_commands(record, unit_mm: float = UNIT_MM) -> list:
-    """All the arrows of one step drawn from nothing (``Viewer.show_step`` moves existing ones instead)."""
-    commands = [Delete(_path(ROOT, "vectors"))]
-    for arrow in step_arrows(record, unit_mm):
-        commands += arrow_object_commands(arrow) + arrow_move_commands(arrow)
-    return commands
 
 
 def vectors_visible_command(visible: bool) -> SetProperty:
@@ -514,8 +510,12 @@ def camera_commands(position_m) -> list:
 # ------------------------------------------------------------ labels, legend
 def obstacle_labels(scene) -> list[dict]:
     """An index label above each obstacle (meshcat has no text: the viewer draws these as an HTML overlay)."""
-    return [{"text": str(i), "position": [float(v) for v in _m([c.x, c.y, c.height + 25.0])], "colour": "#d62728"}
-            for i, c in enumerate(scene.obstacles)]
+    return [label(str(i), [c.x, c.y, c.height + 25.0], "#d62728") for i, c in enumerate(scene.obstacles)]
+
+
+def label(text: str, point_mm, colour: str = "#111") -> dict:
+    """One overlay label at a point (mm), in the form ``Viewer.labels`` takes (metres)."""
+    return {"text": text, "position": [float(v) for v in _m(np.asarray(point_mm, dtype=float))], "colour": colour}
 
 
 def css(colour: int) -> str:

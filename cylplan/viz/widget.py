@@ -141,9 +141,8 @@ class Viewer(anywidget.AnyWidget):
         if first_collision is not None:
             p = paper.points[first_collision]
             commands += ms.point_marker_commands("first_collision", p, ms.COLOURS["contact"], 26.0)
-            labels.append({"text": f"paper: first collision, set {first_collision}",
-                           "position": [float(v) for v in ms.mm_to_m(np.asarray(p) + [0.0, 0.0, 45.0])],
-                           "colour": ms.css(ms.COLOURS["contact"])})
+            labels.append(ms.label(f"paper: first collision, set {first_collision}", np.asarray(p) + [0.0, 0.0, 45.0],
+                                   ms.css(ms.COLOURS["contact"])))
         self.apply(commands)
         self.labels = labels
         self._legend_scene = ms.legend("obstacle", "start", "goal") + [

@@ -6,6 +6,7 @@ draws them in 3-D and in a top view and an arm-plane side view, and says each ve
 
 from __future__ import annotations
 
+import dataclasses
 import html
 from dataclasses import dataclass
 
@@ -89,7 +90,7 @@ class CollisionExplorer(widgets.VBox):
 
     def _changed(self, _change=None) -> None:
         p_h, p_g, row = self.inputs()
-        params = PlannerParams(**{**self.params.__dict__, "cone_half_angle": float(np.radians(self.controls["gamma"].value))})
+        params = dataclasses.replace(self.params, cone_half_angle=float(np.radians(self.controls["gamma"].value)))
         try:
             self.case = collision_case(self.arm, p_h, p_g, row, params)
         except CylplanError as error:
@@ -139,7 +140,6 @@ class CollisionExplorer(widgets.VBox):
         x, y, radius, height = (float(v) for v in k.row)
         layout = _Layout(self.arm, [Cylinder(x, y, radius, height)], k.p_h, k.p_g)
         f = k.ee_margin
-        grown = ms.ROOT + "/grown"
         commands = [ms.clear_command()] + ms.background_commands()
         commands += ms.floor_commands(self.arm.workspace_bounds().r_outer + 60.0)
         if self.viewer.scene is None:  # frame the motion, the arm and the obstacle, not all of W
@@ -150,9 +150,8 @@ class CollisionExplorer(widgets.VBox):
             commands += ms.camera_commands(position)
             self.viewer.camera_target = ms.camera_target_local(target)
         commands += ms.obstacle_commands(layout)
-        commands += [ms.SetObject(ms.g.Cylinder(float(ms.mm_to_m(height + f)), float(ms.mm_to_m(radius + f))),
-                                  ms.g.MeshLambertMaterial(color=ms.COLOURS["obstacle"], opacity=0.22), ms._path(grown)),
-                     ms.SetTransform(ms.obstacle_transform(x, y, height + f), ms._path(grown))]
+        commands += ms.translucent_cylinder_commands("grown", x, y, 0.0, radius + f, height + f,
+                                                     ms.COLOURS["obstacle"], 0.22)
         commands += ms.marker_commands(layout)
         commands += ms.arm_commands(self.arm) + ms.arm_pose_commands(self.arm, k.q)
         commands += ms.segment_commands("motion", k.p_h, k.p_g, ms.COLOURS["path"], 3.5, on_top=True)
@@ -162,25 +161,21 @@ class CollisionExplorer(widgets.VBox):
         p_o2, p_rh, _ = k.body
         printed_bar = np.array([[p_o2[0], p_o2[1], k.p_h[2]], [p_rh[0], p_rh[1], k.p_h[2]]])
         commands += ms.segment_commands("printed_arm_height", *printed_bar, ms.COLOURS["contact"], 5.0, on_top=True)
-        labels = [{"text": "0", "position": [float(v) for v in ms.mm_to_m([x, y, height + 30.0])], "colour": "#d62728"},
-                  {"text": "printed P_C", "position": [float(v) for v in ms.mm_to_m(k.pc_printed + [0, 0, 20])],
-                   "colour": "#c000c0"},
-                  {"text": "eq. (20) looks at z_h", "position": [float(v) for v in ms.mm_to_m(printed_bar[0] * 0.3 + printed_bar[1] * 0.7 - [0, 0, 15])],
-                   "colour": "#c000c0"}]
+        labels = [ms.label("0", [x, y, height + 30.0], "#d62728"),
+                  ms.label("printed P_C", k.pc_printed + [0, 0, 20], "#c000c0"),
+                  ms.label("eq. (20) looks at z_h", 0.3 * printed_bar[0] + 0.7 * printed_bar[1] - [0, 0, 15], "#c000c0")]
         if k.ee_hit:
             commands += ms.point_marker_commands("entry", k.entry, ms.COLOURS["exact"], 11.0)
-            labels.append({"text": "exact entry P_o", "position": [float(v) for v in ms.mm_to_m(k.entry + [0, 0, 25])],
-                           "colour": "#007070"})
+            labels.append(ms.label("exact entry P_o", k.entry + [0, 0, 25], "#007070"))
         else:
-            commands.append(ms.Delete(ms._path(ms.ROOT, "markers", "entry")))
-        vectors = [ms.Delete(ms._path(ms.ROOT, "vectors"))]
+            commands.append(ms.delete_marker_command("entry"))
+        vectors = [ms.delete_vector_command()]
         if k.ee_hit:
             vectors += ms.arrow_commands("normal", k.entry, k.normal, ms.COLOURS["exact"], 110.0, shaft_radius_mm=5.0)
         if k.escape:
             lift = np.array([0.0, 0.0, k.escape[0]])
             commands += ms.segment_commands("escape", p_o2 + lift, p_rh + lift, ms.COLOURS["start"], 9.0)
-            labels.append({"text": f"q2 escape {k.escape[0]:+.0f} mm", "position": [float(v) for v in ms.mm_to_m(
-                p_rh + lift + [0, 0, 25])], "colour": "#1a7f1a"})
+            labels.append(ms.label(f"q2 escape {k.escape[0]:+.0f} mm", p_rh + lift + [0, 0, 25], "#1a7f1a"))
         commands += vectors + [ms.vectors_visible_command(self.show_vectors.value)]
         self.viewer.scene = layout
         self.viewer.apply(commands)

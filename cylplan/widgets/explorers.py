@@ -106,7 +106,7 @@ class VectorExplorer(widgets.VBox):
 
     Both fields are computed at every move; the toggle chooses which one the
     view draws. Vectors are drawn ``unit`` mm per unit of the attract vector
-    (see ``meshcat_scene.step_vector_commands``), over everything else.
+    (see ``meshcat_scene.step_arrows``), over everything else.
     """
 
     def __init__(self, p_h=(-300.0, 300.0, 380.0), goal=(-380.0, -330.0, 420.0),

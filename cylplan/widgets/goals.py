@@ -85,10 +85,8 @@ class VirtualGoalExplorer(widgets.VBox):
         b = arm.workspace_bounds()
         first = self.viewer.scene is None
         self.viewer.show_scene(scene, reframe=first, elevation_deg=55.0)  # from high up: the search is a top-view story
-        core = ms.ROOT + "/core"
-        commands = [ms.SetObject(ms.g.Cylinder(float(ms.mm_to_m(b.z_max - b.z_min)), float(ms.mm_to_m(b.r_inner))),
-                                 ms.g.MeshLambertMaterial(color=0x555555, opacity=0.3), ms._path(core)),
-                    ms.SetTransform(ms._translation([0, 0, 0.5 * (b.z_min + b.z_max)]) @ ms.STAND_ON_Z, ms._path(core))]
+        commands = ms.translucent_cylinder_commands("core", 0.0, 0.0, b.z_min, b.r_inner, b.z_max - b.z_min,
+                                                    0x555555, 0.3)
         commands += ms.segment_commands("line", k.p_h, k.p_g, ms.COLOURS["path"], 3.0, on_top=True)
         if k.core_interval:
             t0, t1 = k.core_interval
@@ -108,13 +106,12 @@ class VirtualGoalExplorer(widgets.VBox):
             commands += ms.segment_commands("via_v_g_2", k.v_g, k.p_g, ms.COLOURS["virtual_goal"], 4.0)
         self.viewer.apply(commands)
         lift = np.array([0.0, 0.0, 30.0])
-        labels = ms.obstacle_labels(scene) + [
-            {"text": "m", "position": list(ms.mm_to_m(k.midpoint + lift)), "colour": "#444"},
-            {"text": "eq. 27 printed", "position": list(ms.mm_to_m(k.moved_printed + lift)), "colour": "#c000c0"},
-            {"text": "eq. 27 corrected", "position": list(ms.mm_to_m(k.moved_corrected - lift)), "colour": "#007070"}]
+        labels = ms.obstacle_labels(scene) + [ms.label("m", k.midpoint + lift, "#444"),
+                                              ms.label("eq. 27 printed", k.moved_printed + lift, "#c000c0"),
+                                              ms.label("eq. 27 corrected", k.moved_corrected - lift, "#007070")]
         if k.v_g is not None:
-            labels.append({"text": "V_g", "position": list(ms.mm_to_m(k.v_g + lift)), "colour": "#6a3d9a"})
-        self.viewer.labels = [{**item, "position": [float(v) for v in item["position"]]} for item in labels]
+            labels.append(ms.label("V_g", k.v_g + lift, "#6a3d9a"))
+        self.viewer.labels = labels
         self.viewer.legend = ms.legend("obstacle", "start", "goal") + [
             ["line P_h→P_g; in the core", "#111111"], ["inside the core (r < r_inner)", ms.css(ms.COLOURS["contact"])],
             ["paper's sample, sees no core", "#ffffff"], ["search lines m→B, V_g", ms.css(ms.COLOURS["virtual_goal"])],
