@@ -23,13 +23,20 @@ $(STAMP): pyproject.toml requirements.txt setup.py $(COMPILED_SOURCES)
 	  $(VENV)/bin/jupyter labextension disable --level=sys_prefix @jupyter/nbgrader:$$plugin >/dev/null 2>&1 || true; done
 	@touch $(STAMP)
 
+# JupyterHub's proxy for the Hub tests (tests/test_hub_browser.py), from npm into .hub-node/ (gitignored).
+CHP_VERSION := 5.3.0
+HUB_PROXY := .hub-node/.configurable-http-proxy-$(CHP_VERSION)
+$(HUB_PROXY):
+	npm install --prefix .hub-node --no-audit --no-fund --silent configurable-http-proxy@$(CHP_VERSION)
+	@touch $(HUB_PROXY)
+
 ## Open JupyterLab on the welcome notebook, on 127.0.0.1 only. It serves classroom/: the notebooks and the
 ## released lessons, never the instructor's sources with their solutions.
 lab: $(STAMP) classroom
 	$(VENV)/bin/jupyter lab --ip=127.0.0.1 --port=$(PORT) $(ROOT_FLAG) --ServerApp.root_dir=classroom notebooks/00-welcome.ipynb
 
 ## Run the whole suite: library, notebooks (nbval), lessons, browser and hardware tests.
-test: $(STAMP)
+test: $(STAMP) $(HUB_PROXY)
 	CYLPLAN_RUNNING_AS_TEST=1 CYLPLAN_EXPECT_COMPILED=$(HAVE_CC) $(PY) -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider tests notebooks lessons
 
 ## The library tests alone, without the slow statistical ones.
