@@ -1,0 +1,225 @@
+"""The benchmark's scene sets, each built from seeds by a function of the package.
+
+Sets: ``easy`` and ``hard`` (``cylplan.random_scene``), ``dense`` (12–25
+cylinders), ``thin-posts`` (thin tall posts close to the inner radius),
+``arm-long-way`` (``Arm(d1=200, a2=80, a3=100, d4=150)``, q1 in [−20°, 250°],
+starts and goals whose short way round leaves the workspace),
+``arm-compact`` (a second, smaller arm), ``low-goals`` (goals just above short
+obstacles) and ``examples`` (the shipped scenes). The same seed always gives
+the same scene. The Khatib field is tuned on ``TUNING_SEED_BASE`` seeds and
+up, never used by a benchmark set.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..arm import Arm
+from ..errors import ParameterError, SceneError
+from ..obstacles import Cylinder
+from ..scene import Scene, body_touches, random_scene
+from ..units import to_radians
+
+#: Benchmark scenes use seeds below this; Khatib's tuning set starts here, so the two never meet.
+TUNING_SEED_BASE = 1_000_000
+
+LONG_WAY_ARM = Arm(d1=200.0, a2=80.0, a3=100.0, d4=150.0,
+                   q1_limits=(float(to_radians(-20.0)), float(to_radians(250.0))))
+COMPACT_ARM = Arm(d1=320.0, a2=20.0, a3=40.0, d4=90.0, q1_limits=(0.0, float(to_radians(300.0))),
+                  q2_limits=(0.0, 350.0), q3_limits=(0.0, 420.0))
+
+#: Start and goal: this far (mm) clear of every obstacle, arm body included, as ``random_scene`` does.
+CLEARANCE = 25.0
+
+
+@dataclass(frozen=True)
+class SetSizes:
+    """Scenes per set; 0 leaves a set out. ``examples`` is all the shipped scenes or none."""
+
+    easy: int = 200
+    hard: int = 1000
+    dense: int = 150
+    thin_posts: int = 150
+    arm_long_way: int = 100
+    arm_compact: int = 100
+    low_goals: int = 150
+    examples: bool = True
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "examples":
+                if not isinstance(value, bool):
+                    raise ParameterError(f.name, value, "must be True or False")
+            elif isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 100_000:
+                raise ParameterError(f.name, value, "must be a whole number of scenes in [0, 100000]")
+
+    @classmethod
+    def named(cls, size: str) -> "SetSizes":
+        """``"quick"`` (under a minute), ``"medium"`` (a few minutes) or ``"full"`` (the issue's run)."""
+        sizes = {"quick": cls(easy=3, hard=6, dense=3, thin_posts=3, arm_long_way=3, arm_compact=2, low_goals=3),
+                 "medium": cls(easy=25, hard=80, dense=25, thin_posts=25, arm_long_way=20, arm_compact=20,
+                               low_goals=25),
+                 "full": cls()}
+        if size not in sizes:
+            raise ParameterError("size", size, f"must be one of {sorted(sizes)}")
+        return sizes[size]
+
+
+def scene_sets(sizes: SetSizes) -> dict[str, list[Scene]]:
+    """Every set with at least one scene, by name, in the report's order."""
+    builders = {"easy": (sizes.easy, lambda s: random_scene(s, hard=False)),
+                "hard": (sizes.hard, lambda s: random_scene(s, hard=True)),
+                "dense": (sizes.dense, dense_scene),
+                "thin-posts": (sizes.thin_posts, thin_posts_scene),
+                "arm-long-way": (sizes.arm_long_way, long_way_scene),
+                "arm-compact": (sizes.arm_compact, lambda s: random_scene(s, hard=True, arm=COMPACT_ARM)
+                                .replace(name=f"arm-compact-{s}")),
+                "low-goals": (sizes.low_goals, low_goal_scene)}
+    sets = {name: [build(seed) for seed in range(count)] for name, (count, build) in builders.items() if count}
+    if sizes.examples:
+        sets["examples"] = [Scene.example(name) for name in Scene.examples()]
+    return sets
+
+
+def dense_scene(seed: int, arm: Arm | None = None) -> Scene:
+    """12–25 cylinders (radius 15–45 mm, height 100–600 mm), start and goal ≥ 200 mm apart."""
+    arm = arm or Arm()
+    rng = np.random.default_rng([seed, 1])
+    for _ in range(1000):
+        rows = _scattered_cylinders(rng, arm, int(rng.integers(12, 26)), (15.0, 45.0), (100.0, 600.0))
+        scene = _with_start_and_goal(rng, arm, rows, f"dense-{seed}")
+        if scene is not None:
+            return scene
+    raise SceneError("seed", seed, "gave no dense scene in 1000 tries: use another seed")
+
+
+def thin_posts_scene(seed: int, arm: Arm | None = None) -> Scene:
+    """4–8 posts of radius 5–12 mm and height 450–620 mm within 100 mm of the inner radius.
+
+    Start and goal lie in the inner part of the workspace too, so the way
+    between them runs among the posts, close to the column.
+    """
+    arm = arm or Arm()
+    rng = np.random.default_rng([seed, 2])
+    inner = arm.workspace_bounds().r_inner
+    for _ in range(1000):
+        rows: list[tuple[float, float, float, float]] = []
+        count = int(rng.integers(4, 9))
+        for _ in range(200):
+            if len(rows) == count:
+                break
+            radius = float(rng.uniform(5.0, 12.0))
+            r = float(rng.uniform(inner + radius + 3.0, inner + 100.0))
+            angle = float(rng.uniform(0.0, 2 * math.pi))
+            _add_if_free(rows, arm, (r * math.cos(angle), r * math.sin(angle), radius, float(rng.uniform(450, 620))))
+        if len(rows) < 4:
+            continue
+        scene = _with_start_and_goal(rng, arm, rows, f"thin-posts-{seed}", reach=(0.0, 220.0))
+        if scene is not None:
+            return scene
+    raise SceneError("seed", seed, "gave no thin-posts scene in 1000 tries: use another seed")
+
+
+def long_way_scene(seed: int) -> Scene:
+    """``LONG_WAY_ARM``: start at q1 in [200°, 245°], goal at q1 in [−15°, 30°], 3–6 cylinders.
+
+    The short way between them crosses q1's gap (250° to 340°), outside the
+    workspace: the path must turn the long way round, through 220° or more.
+    """
+    arm = LONG_WAY_ARM
+    rng = np.random.default_rng([seed, 3])
+    (q2_low, q2_high), (q3_low, q3_high) = arm.q2_limits, arm.q3_limits
+    for _ in range(1000):
+        rows = _scattered_cylinders(rng, arm, int(rng.integers(3, 7)), (20.0, 70.0), (100.0, 500.0))
+        ends = []
+        for low, high in ((200.0, 245.0), (-15.0, 30.0)):
+            q = np.array([float(to_radians(rng.uniform(low, high))), rng.uniform(q2_low, q2_high),
+                          rng.uniform(q3_low + 0.2 * (q3_high - q3_low), q3_high)])
+            ends.append(np.round(arm.fk(q), 3))
+        if _clear(arm, rows, ends[0]) and _clear(arm, rows, ends[1]):
+            return _scene(rows, ends[0], ends[1], arm, f"arm-long-way-{seed}")
+    raise SceneError("seed", seed, "gave no long-way scene in 1000 tries: use another seed")
+
+
+def low_goal_scene(seed: int, arm: Arm | None = None) -> Scene:
+    """2–5 cylinders plus one short one (height 200–320 mm) with the goal 8–25 mm above its top."""
+    arm = arm or Arm()
+    rng = np.random.default_rng([seed, 4])
+    for _ in range(1000):
+        short = _scattered_cylinders(rng, arm, 1, (30.0, 60.0), (200.0, 320.0))
+        if not short:
+            continue
+        x, y, radius, height = short[0]
+        offset = rng.uniform(0.0, 0.5 * radius) * np.array([math.cos(a := rng.uniform(0, 2 * math.pi)), math.sin(a)])
+        goal = np.round(np.array([x + offset[0], y + offset[1], height + rng.uniform(8.0, 25.0)]), 3)
+        if not arm.in_workspace(goal):
+            continue
+        others = _scattered_cylinders(rng, arm, int(rng.integers(2, 6)), (20.0, 70.0), (100.0, 600.0), taken=short)
+        if not _clear(arm, others[1:] if others[:1] == short else others, goal):
+            continue
+        rows = short + [r for r in others if r not in short]
+        start = _free_point(rng, arm, rows, goal)
+        if start is not None:
+            return _scene(rows, start, goal, arm, f"low-goals-{seed}")
+    raise SceneError("seed", seed, "gave no low-goal scene in 1000 tries: use another seed")
+
+
+# ------------------------------------------------------------------ helpers
+def _scattered_cylinders(rng, arm: Arm, count: int, radii, heights, taken=()) -> list[tuple[float, float, float, float]]:
+    rows = list(taken)
+    for _ in range(400):
+        if len(rows) == count + len(taken):
+            break
+        q = rng.uniform(arm.limits[:3, 0], arm.limits[:3, 1])
+        centre = arm.fk(q)
+        _add_if_free(rows, arm, (float(centre[0]), float(centre[1]), float(rng.uniform(*radii)),
+                                 float(rng.uniform(*heights))))
+    return [(round(x, 3), round(y, 3), round(r, 3), round(h, 3)) for x, y, r, h in rows]
+
+
+def _add_if_free(rows: list, arm: Arm, row: tuple[float, float, float, float]) -> None:
+    """Append ``row`` if its footprint lies in the workspace's top view and overlaps no other (5 mm apart)."""
+    x, y, radius, _ = row
+    b = arm.workspace_bounds()
+    r = math.hypot(x, y)
+    if r - radius < b.r_inner or r + radius > b.r_outer:
+        return
+    angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    rim = np.stack([x + radius * np.cos(angles), y + radius * np.sin(angles), np.full_like(angles, b.z_min)], axis=-1)
+    if not arm.in_workspace(rim).all():
+        return
+    if any(math.hypot(x - o[0], y - o[1]) < radius + o[2] + 5.0 for o in rows):
+        return
+    rows.append(row)
+
+
+def _clear(arm: Arm, rows, point) -> bool:
+    if not len(rows):
+        return True
+    return not bool(body_touches(arm, np.array(rows, dtype=float), point, CLEARANCE).any())
+
+
+def _free_point(rng, arm: Arm, rows, other, reach=None) -> np.ndarray | None:
+    """A workspace point ≥ 200 mm from ``other`` and clear of ``rows``, or None after 200 tries."""
+    for _ in range(200):
+        q = rng.uniform(arm.limits[:3, 0], arm.limits[:3, 1])
+        if reach is not None:
+            q[2] = rng.uniform(*reach)
+        point = np.round(arm.fk(q), 3)
+        if (other is None or np.linalg.norm(point - other) >= 200.0) and _clear(arm, rows, point):
+            return point
+    return None
+
+
+def _with_start_and_goal(rng, arm: Arm, rows, name: str, reach=None) -> Scene | None:
+    start = _free_point(rng, arm, rows, None, reach)
+    goal = None if start is None else _free_point(rng, arm, rows, start, reach)
+    return None if goal is None else _scene(rows, start, goal, arm, name)
+
+
+def _scene(rows, start, goal, arm: Arm, name: str) -> Scene:
+    return Scene(obstacles=tuple(Cylinder(*r) for r in rows), start=start, goal=goal, arm=arm, name=name)
