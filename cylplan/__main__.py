@@ -1,4 +1,4 @@
-"""Command line: ``python -m cylplan plan|verify|demo|emulator|examples``.
+"""Command line: ``python -m cylplan plan|verify|demo|emulator|examples|bench``.
 
 Bad input prints the typed error's message (which names the field and the
 fix) on one line and exits with code 2, without a traceback. Whatever the
@@ -124,6 +124,34 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    """The planner benchmark of issue #13 (``cylplan.bench``): report.md, report.json and plots in --out."""
+    from .bench import atlas, khatib, report, runner, scenes
+
+    out = pathlib.Path(args.out)
+    if args.tune_khatib:
+        rows = khatib.tune(scenes.tuning_scenes(40))
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_file(out / "khatib-tuning.md", report.tuning_markdown(rows), "--out")
+        say(f"best: eta {rows[0]['eta']:g}, rho0 {rows[0]['rho0']:g} ({rows[0]['reached']}/{rows[0]['scenes']}); "
+            f"wrote {out / 'khatib-tuning.md'}")
+        return 0
+    size = "quick" if args.quick else args.size
+    params = runner.RunParams(sizes=scenes.SetSizes.named(size), workers=args.workers, progress=not args.no_progress)
+    out.mkdir(parents=True, exist_ok=True)
+    result = runner.run(params)
+    atlas_params = atlas.AtlasParams.quick() if size == "quick" else atlas.AtlasParams()
+    with runner.process_pool(args.workers) as pool:
+        grid = atlas.build(atlas_params, pool)
+    label = f"{size} run" + ("" if size == "full" else " (a smaller run than the issue's: see the scene counts)")
+    for path in report.write(result, out, label, grid):
+        say(f"  wrote {path}")
+    for target in result.checks["targets"]:
+        mark = {True: "holds", False: "FAILS", None: "not judged"}[target["holds"]]
+        say(f"  {mark}: {target['target']} ({target['detail']})")
+    return 0
+
+
 def cmd_examples(args) -> int:
     for name in Scene.examples():
         scene = Scene.example(name)
@@ -159,6 +187,14 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(run=cmd_demo)
     sub.add_parser("emulator", add_help=False,
                    help="a controller that speaks the hardware protocol (--tcp PORT | --pty; --help for options)")
+    b = sub.add_parser("bench", help="benchmark the planners against Khatib's field and RRT-Connect (report.md)")
+    b.add_argument("--quick", action="store_true", help="a small run, under a minute (same as --size quick)")
+    b.add_argument("--size", choices=["quick", "medium", "full"], default="full")
+    b.add_argument("--out", default="bench-report", help="folder for report.md, report.json and the plots")
+    b.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--tune-khatib", action="store_true", help="rerun the Khatib gains' grid search only")
+    b.set_defaults(run=cmd_bench)
     e = sub.add_parser("examples", help="list the shipped scenes")
     e.set_defaults(run=cmd_examples)
     return parser

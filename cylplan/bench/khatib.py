@@ -58,8 +58,8 @@ class KhatibParams:
     """Gains and limits of the field; lengths in mm."""
 
     k_att: float = 1.0          #: attractive gain (per mm²)
-    eta: float = 1e6            #: repulsive gain η
-    rho0: float = 50.0          #: mm, influence distance ρ0
+    eta: float = 1e7            #: repulsive gain η (tuned: docs/bench/khatib-tuning.md)
+    rho0: float = 20.0          #: mm, influence distance ρ0
     step: float = 4.0           #: mm of scaled joint travel per step
     max_steps: int = 3000       #: steps before step_limit
     stall_window: int = 60      #: steps without 1 mm of progress that count as a local minimum

@@ -223,3 +223,8 @@ def _with_start_and_goal(rng, arm: Arm, rows, name: str, reach=None) -> Scene | 
 
 def _scene(rows, start, goal, arm: Arm, name: str) -> Scene:
     return Scene(obstacles=tuple(Cylinder(*r) for r in rows), start=start, goal=goal, arm=arm, name=name)
+
+
+def tuning_scenes(count: int = 40) -> list[Scene]:
+    """Khatib's tuning set: random scenes, three hard for one easy, from seeds no benchmark set uses."""
+    return [random_scene(TUNING_SEED_BASE + k, hard=k % 4 != 0) for k in range(count)]
