@@ -43,10 +43,13 @@ test: $(STAMP) $(HUB_PROXY)
 test-fast: $(STAMP)
 	$(PY) -m pytest -m "not slow" tests
 
-## Benchmarks: ratios against baselines measured in the same run.
+## Benchmarks: ratios against baselines measured in the same run; then the planner benchmark of issue #13
+## (cylplan.bench, about 30 min on 2 cores) into docs/bench/, the committed report.
 bench: $(STAMP)
 	-$(PY) -m pip install --quiet roboticstoolbox-python
+	$(PY) -m pip install --quiet -r requirements-bench.txt
 	$(PY) benchmarks/run.py
+	$(PY) -m cylplan bench --size full --workers 2 --out docs/bench
 
 ## A screenshot of every notebook run in JupyterLab in headless Chromium, for reviewers (docs/screens/).
 screens: $(STAMP)

@@ -7,7 +7,7 @@ import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parent.parent / "cylplan"
 ORDER = ["symbolic", "arm", "obstacles", "scene", "vectors", "collision", "virtual_goal", "joints", "planner"]
-ON_TOP = {"viz", "widgets", "hardware", "lessons", "__main__"}
+ON_TOP = {"viz", "widgets", "hardware", "lessons", "bench", "__main__"}
 
 
 def imports_of(path: pathlib.Path) -> set[tuple[str, str]]:

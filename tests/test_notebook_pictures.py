@@ -1,7 +1,7 @@
 """Every figure appears: run each notebook and lesson as a student would, and look at what it shows.
 
 An output whose only form is the text ``<Figure size … with N Axes>`` is a
-figure that no front end can draw; each of 01–09 must show at least one
+figure that no front end can draw; each of 01–10 must show at least one
 picture, an image or a 3-D viewer (a widget tree holding a ``Viewer``).
 """
 
@@ -54,7 +54,7 @@ def test_no_figure_is_only_text(executed, name):
                 assert not TEXT_ONLY_FIGURE.match(data["text/plain"].strip()), (name, cell.source)
 
 
-@pytest.mark.parametrize("name", [p.stem for p in NOTEBOOKS if p.stem[:2] in {f"{k:02d}" for k in range(1, 10)}])
+@pytest.mark.parametrize("name", [p.stem for p in NOTEBOOKS if p.stem[:2] in {f"{k:02d}" for k in range(1, 11)}])
 def test_each_notebook_shows_a_picture(executed, name):
     nb = executed[name]
     state = nb.metadata.get("widgets", {}).get("application/vnd.jupyter.widget-state+json", {}).get("state", {})
