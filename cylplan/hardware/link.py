@@ -636,7 +636,8 @@ def _emulator_options():
 
 
 #: What ``cylplan://emulator?...`` accepts: these names (typed and bounded as the emulator's
-#: options, see ``python -m cylplan emulator --help``) and ``transport=tcp|pty``. Nothing else:
+#: options, see ``python -m cylplan emulator --help``) and ``transport=tcp|pty`` (default tcp, pty
+#: under JupyterHub, where every user can reach 127.0.0.1). Nothing else:
 #: no file, no port.
 EMULATOR_URL_OPTIONS = ("tau", "max_speed_deg", "max_speed_mm", "latency", "drop", "corrupt", "stall_after",
                         "stall_seconds", "disconnect_after", "seed", "idle_timeout", "max_clients", "transport")
@@ -673,7 +674,8 @@ def parse_emulator_url(url: str) -> tuple[dict, str]:
                                        max_num_fields=len(EMULATOR_URL_OPTIONS))
     except ValueError as error:
         raise HardwareSettingError("url", url, f"has a malformed query ({error})") from None
-    options, transport, seen = {}, "tcp", set()
+    # On a JupyterHub every user of the machine can reach its 127.0.0.1, so there the default is a pty.
+    options, transport, seen = {}, "pty" if os.environ.get("JUPYTERHUB_USER") else "tcp", set()
     for key, value in pairs:
         if key not in EMULATOR_URL_OPTIONS:
             raise HardwareSettingError(f"cylplan://emulator option {key!r}", value,

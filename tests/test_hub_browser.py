@@ -1,0 +1,206 @@
+"""A class on one JupyterHub: three students log in from headless Chromium through the Hub's one port.
+
+A real JupyterHub with configurable-http-proxy on 127.0.0.1 (``tests/hub_fixture.py``),
+DummyAuthenticator and SimpleLocalProcessSpawner. Each student logs in at ``/hub/login``, gets a
+single-user server under ``/user/<name>/``, opens ``07-planner`` and runs it (the three at once); every
+3-D viewer renders (canvas pixels), and moving the SceneEditor's goal slider replans and redraws
+the path. One student also runs ``08-real-mode``: its emulator is on a pty, not TCP. Then:
+
+- every request and websocket of every page went to the Hub's public port, and a student's only
+  to ``/hub/`` and their own ``/user/<name>/``;
+- no process under the Hub listens on TCP except the Hub, its proxy, the single-user servers and
+  the kernels (each kernel on exactly the five ports of its connection file), all on 127.0.0.1.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import time
+import urllib.parse
+
+import nbformat
+import numpy as np
+import psutil
+
+from .browser import (CHROMIUM, FLAGS, accept_kernel_dialog, click_slider, content_fraction, pixels,
+                      require_chromium, run_all_cells, viewer_canvas)
+from .hub_fixture import jupyterhub, require_hub, wait_for
+
+NOTEBOOKS = pathlib.Path(__file__).resolve().parent.parent / "notebooks"
+STUDENTS = ("ada", "grace", "alan")
+KERNEL_PORTS = ("shell_port", "iopub_port", "stdin_port", "control_port", "hb_port")
+ALL_RAN = ("() => { const p = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')].map(e => e.textContent);"
+           " return p.length > 0 && p.every(t => /\\[[0-9]+\\]/.test(t)); }")
+VIEWERS_FED = ("() => { const v = [...document.querySelectorAll('.cylplan-viewer')];"
+               " return v.length > 0 && v.every(e => Number(e.dataset.commandsApplied || 0) > 5); }")
+PATH_LENGTH = ("() => [...document.querySelectorAll('td')].filter(td => td.textContent === 'path length')"
+               ".map(td => td.nextElementSibling.textContent).pop()")
+
+
+def real_mode_kept_open(tmp_path: pathlib.Path) -> pathlib.Path:
+    """08-real-mode without its last ``cell.close()``, so its emulator is still there to be inspected."""
+    nb = nbformat.read(NOTEBOOKS / "08-real-mode.ipynb", as_version=4)
+    closing = [c for c in nb.cells if c.cell_type == "code" and c.source.strip() == "cell.close()"]
+    assert len(closing) == 1, "08-real-mode no longer ends its hardware cell with cell.close()"
+    nb.cells.remove(closing[0])
+    target = tmp_path / "source" / "08-real-mode.ipynb"
+    target.parent.mkdir()
+    nbformat.write(nb, target)
+    return target
+
+
+def dark_path_pixels(image: np.ndarray) -> np.ndarray:
+    """Where the path line (0x111111) is drawn: nothing else in the scene is that dark."""
+    return (image < 45).all(axis=-1)
+
+
+def log_in(page, hub, user: str) -> None:
+    page.goto(f"{hub.url}/hub/login")
+    page.fill("#username_input", user)
+    page.fill("#password_input", "any")
+    page.click("#login_submit")
+    page.wait_for_url(f"{hub.url}/user/{user}/lab**", timeout=120_000)
+
+
+def open_and_start(page, hub, user: str, notebook: str) -> None:
+    page.goto(f"{hub.url}/user/{user}/lab/tree/{notebook}?reset")
+    page.wait_for_selector(".jp-Notebook", timeout=60_000)
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
+    accept_kernel_dialog(page)
+    run_all_cells(page)
+
+
+def wait_until_run(page, who: str) -> None:
+    page.wait_for_function(ALL_RAN, timeout=150_000)
+    errors = page.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.error']")
+    assert errors.count() == 0, f"{who}: a cell raised: {errors.first.inner_text()[:500]}"
+
+
+def check_viewers_and_replan(page, user: str) -> None:
+    page.wait_for_function(VIEWERS_FED, timeout=60_000)
+    viewers = page.locator(".cylplan-viewer")
+    assert viewers.count() >= 2, f"{user}: 07-planner shows {viewers.count()} viewers"
+    for k in range(viewers.count()):
+        assert content_fraction(viewer_canvas(viewers.nth(k))) > 0.01, f"{user}: viewer {k} of 07-planner is blank"
+    editor = page.locator(".widget-vbox", has=page.locator(".widget-label", has_text="goal y")) \
+        .locator(".cylplan-viewer").first
+    editor.scroll_into_view_if_needed()
+    time.sleep(1.0)
+    canvas = editor.locator("canvas").first
+    before = pixels(canvas.screenshot())
+    assert dark_path_pixels(before).sum() > 50, f"{user}: no path drawn in the scene editor's viewer"
+    length_before = page.evaluate(PATH_LENGTH)
+    assert length_before and length_before.endswith("mm"), f"{user}: no path length shown ({length_before!r})"
+    click_slider(page, "goal y", 0.45)  # the goal jumps across
+    wait_for(lambda: page.evaluate(PATH_LENGTH) != length_before, 30, f"{user}: the kernel did not replan")
+    time.sleep(2.0)
+    moved = (dark_path_pixels(before) != dark_path_pixels(pixels(canvas.screenshot()))).sum()
+    assert moved > 20, f"{user}: the path did not move in the viewer when the goal slider moved ({moved} pixels)"
+
+
+def kernel_ports(process: psutil.Process) -> set[int]:
+    cmd = process.cmdline()
+    return kernel_ports_of(json.loads(pathlib.Path(cmd[cmd.index("-f") + 1]).read_text()))
+
+
+def plain_kernel_extra_ports() -> int:
+    """How many TCP ports a kernel without cylplan listens on beyond its connection file (ipykernel's IOPub pipe)."""
+    import jupyter_client
+
+    manager, client = jupyter_client.manager.start_new_kernel(startup_timeout=60)
+    try:
+        client.execute_interactive("pass", timeout=30)
+        kernel = psutil.Process(manager.provisioner.process.pid)
+        listening = {c.laddr.port for c in kernel.net_connections(kind="tcp") if c.status == psutil.CONN_LISTEN}
+        return len(listening - kernel_ports_of(manager.get_connection_info()))
+    finally:
+        client.stop_channels()
+        manager.shutdown_kernel(now=True)
+
+
+def kernel_ports_of(connection: dict) -> set[int]:
+    return {connection[name] for name in KERNEL_PORTS}
+
+
+def check_listeners(hub, kernel_extra: int) -> dict[str, int]:
+    """Every TCP listener under the Hub is Jupyter's own, on 127.0.0.1; returns how many of each kind listen.
+
+    A kernel may listen on its connection file's five ports and on as many more as a kernel that never
+    imported cylplan (``kernel_extra``): nothing cylplan starts in it, or under it, listens.
+    """
+    kinds: dict[str, int] = {}
+    for process in hub.processes():
+        try:
+            cmd = " ".join(process.cmdline())
+            ports = {c.laddr for c in process.net_connections(kind="tcp") if c.status == psutil.CONN_LISTEN}
+        except psutil.NoSuchProcess:
+            continue
+        if not ports:
+            continue
+        assert all(a.ip == "127.0.0.1" for a in ports), f"{cmd} listens beyond 127.0.0.1: {ports}"
+        if process.pid == hub.process.pid:
+            kind = "hub"
+        elif "configurable-http-proxy" in cmd:
+            kind = "proxy"
+        elif "jupyterhub-singleuser" in cmd:
+            kind = "single-user server"
+        elif "ipykernel_launcher" in cmd:
+            kind = "kernel"
+            extra = {a.port for a in ports} - kernel_ports(process)
+            assert len(extra) <= kernel_extra, (f"a kernel listens on {sorted(extra)} beyond its connection file's"
+                                                f" ports; a kernel without cylplan, on {kernel_extra} more")
+        else:
+            raise AssertionError(f"a process that is not Jupyter's listens on TCP {sorted(a.port for a in ports)}: {cmd}")
+        kinds[kind] = kinds.get(kind, 0) + 1
+    return kinds
+
+
+def check_one_port(hub, user: str, urls: list[str]) -> None:
+    network = [u for u in urls if urllib.parse.urlsplit(u).scheme in ("http", "https", "ws", "wss")]
+    assert len(network) > 50, f"{user}: only {len(network)} requests were recorded"
+    elsewhere = sorted({u for u in network if urllib.parse.urlsplit(u).netloc != f"127.0.0.1:{hub.port}"})
+    assert not elsewhere, f"{user}'s page reached beyond the Hub's port {hub.port}: {elsewhere[:5]}"
+    foreign = sorted({u for u in network if not urllib.parse.urlsplit(u).path.startswith(("/hub/", f"/user/{user}/"))})
+    assert not foreign, f"{user}'s page asked for what is neither the Hub's nor theirs: {foreign[:5]}"
+    sockets = [u for u in network if u.startswith(f"ws://127.0.0.1:{hub.port}/user/{user}/api/kernels/")]
+    assert sockets, f"{user}: no kernel websocket through the Hub's port"
+
+
+def test_three_students_use_the_planner_through_one_hub_port(tmp_path):
+    require_chromium()
+    require_hub()
+    from playwright.sync_api import sync_playwright
+
+    notebooks = [NOTEBOOKS / "07-planner.ipynb", real_mode_kept_open(tmp_path)]
+    with jupyterhub(tmp_path / "hub", STUDENTS, notebooks) as hub, sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        try:
+            pages, urls = {}, {}
+            for user in STUDENTS:  # one browser context each: their own cookies, as on three laptops
+                context = browser.new_context(viewport={"width": 1200, "height": 1000})
+                urls[user] = seen = []
+                context.on("request", lambda request, seen=seen: seen.append(request.url))
+                page = context.new_page()
+                page.on("websocket", lambda socket, seen=seen: seen.append(socket.url))
+                log_in(page, hub, user)
+                pages[user] = page
+            for user, page in pages.items():  # the three run 07-planner at once
+                open_and_start(page, hub, user, "07-planner.ipynb")
+            for user, page in pages.items():
+                wait_until_run(page, f"{user}'s 07-planner")
+                check_viewers_and_replan(page, user)
+
+            ada = pages["ada"]
+            open_and_start(ada, hub, "ada", "08-real-mode.ipynb")
+            wait_until_run(ada, "ada's 08-real-mode")
+            emulators = [p for p in hub.processes() if "emulator" in p.cmdline() and "cylplan" in p.cmdline()]
+            assert len(emulators) == 1, f"08-real-mode should have one emulator running, not {len(emulators)}"
+            assert "--pty" in emulators[0].cmdline(), f"on the Hub the emulator is not on a pty: {emulators[0].cmdline()}"
+
+            kinds = check_listeners(hub, plain_kernel_extra_ports())
+            assert kinds == {"hub": 1, "proxy": 1, "single-user server": 3, "kernel": 4}, kinds
+            for user in STUDENTS:
+                check_one_port(hub, user, urls[user])
+        finally:
+            browser.close()
