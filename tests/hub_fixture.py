@@ -185,6 +185,7 @@ def jupyterhub(root: pathlib.Path, users=(), notebooks=(), timeout: float = 60):
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                                     start_new_session=True)
         hub = Hub(root, port, token, process)
+        hub.watchdog = watchdog
         seen: dict[int, psutil.Process] = {}
         failed = True
         try:
