@@ -8,7 +8,7 @@ PORT ?= 8888
 # With a C compiler the install compiles the planner (setup.py), and `make test` checks that it did.
 HAVE_CC := $(shell command -v cc >/dev/null 2>&1 && echo 1 || echo 0)
 
-.PHONY: classroom lab test test-fast bench demo generate screens assignments clean
+.PHONY: classroom lab test test-fast bench sizing demo generate screens assignments clean
 
 # setup.py compiles these with mypyc: an edit reinstalls, so `make test` tests the compiled planner.
 COMPILED_SOURCES := cylplan/_kinematics.py cylplan/arm.py cylplan/collision.py cylplan/planner.py
@@ -50,6 +50,10 @@ bench: $(STAMP)
 	$(PY) -m pip install --quiet -r requirements-bench.txt
 	$(PY) benchmarks/run.py
 	$(PY) -m cylplan bench --size full --workers 2 --out docs/bench
+
+## Sizing a JupyterHub: memory and CPU per student, replan latency with N students at once (README, docs/deploy.md).
+sizing: $(STAMP)
+	$(PY) benchmarks/bench_sizing.py $(SIZING_ARGS)
 
 ## A screenshot of every notebook run in JupyterLab in headless Chromium, for reviewers (docs/screens/).
 screens: $(STAMP)
