@@ -69,6 +69,12 @@ class Atlas:
         return {name: {k: int(v) for k, v in zip(*np.unique(grid[grid != NO_GOAL], return_counts=True))}
                 for name, grid in self.outcomes.items()}
 
+    @classmethod
+    def from_dict(cls, data: dict) -> "Atlas":
+        """An atlas read back from ``to_dict``'s JSON (atlas.json)."""
+        return cls(Scene.example(data["scene"]), float(data["height"]), np.array(data["xs"]), np.array(data["ys"]),
+                   {k: np.array(v, dtype=object) for k, v in data["outcomes"].items()})
+
     def to_dict(self) -> dict:
         return {"scene": self.scene.name, "height": self.height, "xs": self.xs.tolist(), "ys": self.ys.tolist(),
                 "outcomes": {k: v.tolist() for k, v in self.outcomes.items()}}

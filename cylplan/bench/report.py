@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import json
 import pathlib
+from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..errors import FieldError
 from . import planners as planner_set
 from .rrt_connect import INSTALL_HINT
 
@@ -277,3 +279,50 @@ def tuning_markdown(rows: list[dict]) -> str:
     for r in rows:
         lines.append(f"| {r['eta']:g} | {r['rho0']:g} | {r['reached']}/{r['scenes']} | {r['time_median_ms']:.1f} |")
     return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------- notebook 10
+#: Where ``make bench`` writes the committed report.
+COMMITTED = pathlib.Path(__file__).resolve().parent.parent.parent / "docs" / "bench"
+
+
+@dataclass
+class Shown:
+    """A report as notebook 10 shows it: its results, checks, machine, atlas and where it came from."""
+
+    results: list
+    checks: dict
+    machine: dict
+    atlas: object
+    source: str
+
+
+def committed(folder=COMMITTED) -> Shown:
+    """The report written by ``make bench`` (or ``python -m cylplan bench --out FOLDER``)."""
+    from .atlas import Atlas
+
+    folder = pathlib.Path(folder)
+    if not (folder / "report.json").is_file():
+        raise FieldError("folder", str(folder), "must hold a report.json: run python -m cylplan bench --out FOLDER")
+    data, checks = load(folder)
+    grid = Atlas.from_dict(json.loads((folder / "atlas.json").read_text())) if (folder / "atlas.json").is_file() \
+        else None
+    return Shown(data["results"], checks, data["machine"], grid, f"the committed report in {folder.name}/")
+
+
+def run_quick(workers: int = 2) -> Shown:
+    """The quick benchmark, live (under a minute on two cores)."""
+    from . import atlas, runner
+    from .scenes import SetSizes
+
+    run = runner.run(runner.RunParams(sizes=SetSizes.named("quick"), workers=workers, progress=False))
+    with runner.process_pool(workers) as pool:
+        grid = atlas.build(atlas.AtlasParams.quick(), pool)
+    return Shown(run.results, run.checks, run.machine, grid, "the quick set, run just now")
+
+
+def for_notebook() -> Shown:
+    """The committed full report; under the test suite (``cylplan.RUNNING_AS_TEST``) the quick set, live."""
+    import cylplan
+
+    return run_quick() if cylplan.RUNNING_AS_TEST else committed()

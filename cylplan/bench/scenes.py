@@ -39,13 +39,13 @@ CLEARANCE = 25.0
 class SetSizes:
     """Scenes per set; 0 leaves a set out. ``examples`` is all the shipped scenes or none."""
 
-    easy: int = 200
+    easy: int = 500
     hard: int = 1000
-    dense: int = 150
-    thin_posts: int = 150
-    arm_long_way: int = 100
-    arm_compact: int = 100
-    low_goals: int = 150
+    dense: int = 500
+    thin_posts: int = 500
+    arm_long_way: int = 300
+    arm_compact: int = 300
+    low_goals: int = 500
     examples: bool = True
 
     def __post_init__(self):
