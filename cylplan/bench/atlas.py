@@ -183,5 +183,5 @@ def atlas_figure(atlas: Atlas) -> Figure:
                 patches.Circle((0, 0), 1, facecolor="white", edgecolor="black", label="start")]
     fig.legend(handles=handles, loc="lower center", ncol=min(5, len(handles)), fontsize=9, frameon=False)
     fig.suptitle(f"Local-minimum atlas: {atlas.scene.name}, goals at z = {atlas.height:.0f} mm", fontsize=13)
-    fig.subplots_adjust(bottom=0.9 / (5.0 * rows + 0.9) + 0.02, top=1 - 0.5 / (5.0 * rows + 0.9), hspace=0.25)
+    fig.subplots_adjust(bottom=0.9 / (5.0 * rows + 0.9) + 0.02, top=1 - 0.9 / (5.0 * rows + 0.9), hspace=0.25)
     return fig

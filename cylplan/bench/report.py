@@ -218,11 +218,11 @@ def success_figure(results: list[dict]) -> Figure:
         ax.bar(x, rate, width, label=name, color=COLOURS.get(name))
         ax.bar(x, unsafe, width, bottom=rate, color="#d62728", hatch="//", edgecolor="white",
                label="unsafe path (verify failure)" if k == 0 else None)
-    ax.set_xticks(np.arange(len(sets)), sets)
+    ax.set_xticks(np.arange(len(sets)), sets, fontsize=8)
     ax.set_ylabel("scenes reached, %")
     ax.set_ylim(0, 105)
     ax.set_title("Reached (safe, start to goal) per scene set")
-    ax.legend(ncol=4, fontsize=8, loc="lower left")
+    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     ax.grid(axis="y", alpha=0.3)
     return fig
 
@@ -240,10 +240,10 @@ def time_figure(results: list[dict]) -> Figure:
         ax.bar(x, median, width, label=name, color=COLOURS.get(name))
         ax.scatter(x, p95, marker="_", s=120, color="black", zorder=3, label="95th percentile" if k == 0 else None)
     ax.set_yscale("log")
-    ax.set_xticks(np.arange(len(sets)), sets)
+    ax.set_xticks(np.arange(len(sets)), sets, fontsize=8)
     ax.set_ylabel("plan time, ms (log)")
     ax.set_title("Plan time per scene set: median (bar), 95th percentile (tick)")
-    ax.legend(ncol=4, fontsize=8, loc="upper left")
+    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     ax.grid(axis="y", alpha=0.3, which="both")
     return fig
 
@@ -260,10 +260,10 @@ def length_figure(results: list[dict]) -> Figure:
         p95 = [by[(name, s)]["length_ratio_p95"] or np.nan if (name, s) in by else np.nan for s in sets]
         ax.bar(x, np.array(median) - 1, width, bottom=1, label=name, color=COLOURS.get(name))
         ax.scatter(x, p95, marker="_", s=120, color="black", zorder=3, label="95th percentile" if k == 0 else None)
-    ax.set_xticks(np.arange(len(sets)), sets)
+    ax.set_xticks(np.arange(len(sets)), sets, fontsize=8)
     ax.set_ylabel("path length / straight line")
     ax.set_title("Path length over the straight line (reached plans): median (bar), 95th percentile (tick)")
-    ax.legend(ncol=4, fontsize=8, loc="upper left")
+    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     ax.grid(axis="y", alpha=0.3)
     return fig
 
