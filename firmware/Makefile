@@ -46,7 +46,7 @@ $(BUILD)/host/cylplan-host: host/host_main.c $(CORE) $(MOTION) $(HEADERS)
 $(BUILD)/sim/cylplan-sim: sim/cylplan_sim.c config.h
 	@mkdir -p $(@D)
 	$(HOST_CC) -std=gnu99 -O2 -Wall -Wextra -o $@ sim/cylplan_sim.c \
-	  $$(pkg-config --cflags simavr simavrparts) -lsimavrparts -lsimavr -lelf -lutil -lpthread
+	  $$(pkg-config --cflags simavr) -lsimavr -lelf -lutil
 
 size: avr core328
 	$(AVR_SIZE) --format=avr --mcu=atmega2560 $(BUILD)/mega2560/cylplan.elf
