@@ -1,0 +1,122 @@
+"""The real firmware binary: its size on each chip, and the ATmega2560 build in simavr streaming the paper's plan.
+
+simavr runs the ELF avr-gcc built; the harness (firmware/sim) counts each axis's STEP pulses in the direction
+of its DIR pin and closes each home switch where the joint really is. cylplan streams to it through
+``connect("/dev/pts/N")`` like to any serial controller. Nothing here is mocked; no wall-clock time is asserted.
+"""
+
+import re
+import shutil
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import cylplan
+from cylplan.hardware import connect, resample
+from cylplan.hardware import protocol as p
+
+from .firmware_helpers import BUILD, FIRMWARE, make, missing, need_avr, start
+
+
+def sizes(elf):
+    """(flash, ram) in bytes from avr-size: flash = .text + .data, static RAM = .data + .bss."""
+    out = subprocess.run(["avr-size", "-A", str(elf)], capture_output=True, text=True, check=True).stdout
+    section = {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\.\w+)\s+(\d+)", out, re.M)}
+    return section.get(".text", 0) + section.get(".data", 0), section.get(".data", 0) + section.get(".bss", 0)
+
+
+@pytest.mark.parametrize("target, elf, flash_total, ram_total", [
+    ("avr", "mega2560/cylplan.elf", 256 * 1024, 8 * 1024),
+    ("core328", "core328/cylplan-core.elf", 32 * 1024, 2 * 1024),
+])
+def test_the_build_fits_in_half_of_the_chip(target, elf, flash_total, ram_total):
+    need_avr()
+    make(target)
+    flash, ram = sizes(BUILD / elf)
+    print(f"{elf}: flash {flash} B of {flash_total} ({100 * flash / flash_total:.1f}%), "
+          f"static RAM {ram} B of {ram_total} ({100 * ram / ram_total:.1f}%)")
+    assert 0 < flash <= flash_total // 2 and 0 < ram <= ram_total // 2
+
+
+@pytest.fixture
+def avr():
+    ctl = start("avr")
+    yield ctl
+    ctl.close()
+
+
+def paper_plan(link, rate_hz):
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    result = cylplan.plan(scene, seed=0)
+    assert result.status == cylplan.Status.REACHED
+    return resample(result.joints, link.max_speed, rate_hz)
+
+
+def settle(link, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while (status := link.status())["state"] == "moving":
+        assert time.monotonic() < deadline, "the arm never settled"
+        time.sleep(0.05)
+    return status
+
+
+def test_the_avr_streams_the_paper_plan_exactly_once_and_its_pulses_end_at_the_commanded_joints(avr):
+    units = np.array(avr.config["units"])
+    lo, hi = np.array(avr.config["lo"]), np.array(avr.config["hi"])
+    with connect(avr.url, timeout=0.5) as link:
+        assert link.name == "cylplan-avr"
+        q = paper_plan(link, 50.0)
+        link.approach(q[0], speed_fraction=1.0, progress=False)
+        run = link.stream(q, rate_hz=50.0, progress=False)
+        assert run.status == "completed"
+        assert [entry[0] for entry in run.log] == list(range(len(q)))  # every set acknowledged once, in order
+        status = settle(link)
+        assert status["state"] == "idle" and status["last"] == len(q) - 1
+    counted = avr.dump()
+    wire_last = np.array(p.joints_to_wire(q[-1]))
+    reached = np.array(counted["pos"]) * units  # joints integrated from the counted pulses, wire units
+    assert np.all(np.abs(reached - wire_last) <= units), (reached, wire_last)
+    assert np.all(np.array(counted["lowest"]) >= lo) and np.all(np.array(counted["highest"]) <= hi)
+    assert sum(counted["pulses"]) > 1000  # it really moved
+    time.sleep(0.3)
+    assert avr.dump()["pos"] == counted["pos"]  # and stays there
+
+
+def test_no_step_pulse_after_the_estop_is_answered(avr):
+    with connect(avr.url, timeout=0.5) as link:
+        q = paper_plan(link, 50.0)
+        link.approach(q[0], speed_fraction=1.0, progress=False)
+        results = {}
+        streamer = threading.Thread(target=lambda: results.setdefault("run", link.stream(q, rate_hz=50.0,
+                                                                                          progress=False)))
+        streamer.start()
+        try:
+            time.sleep(1.5)
+            moving = avr.dump()["pulses"]
+            link.estop()
+        finally:
+            streamer.join(timeout=30)
+        assert results["run"].status == "estopped" and 0 < results["run"].last_acknowledged < len(q) - 1
+        assert link.status()["state"] == "estopped"
+        time.sleep(0.5)
+    counted = avr.dump()
+    assert counted["est_replies"] >= 1 and counted["after_first_est"] == 0
+    assert sum(counted["pulses"]) > sum(moving)  # it was moving when the e-stop came
+
+
+def test_the_arduino_sketch_compiles_with_arduino_mk(tmp_path):
+    need_avr()
+    if not (shutil.which("make") and (FIRMWARE / "arduino").exists()):
+        missing("no sketch")
+    import pathlib
+
+    if not pathlib.Path("/usr/share/arduino/Arduino.mk").exists() or \
+            not pathlib.Path("/usr/share/arduino/hardware/arduino/avr/cores/arduino").exists():
+        pytest.skip("Debian's arduino-mk and arduino-core-avr are not installed: the sketch is not compile-checked")
+    done = subprocess.run(["make", "-s", "-C", str(FIRMWARE / "arduino" / "cylplan_controller"),
+                           f"OBJDIR={tmp_path}/obj"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert (tmp_path / "obj" / "cylplan_controller.hex").exists()
