@@ -243,14 +243,15 @@ def sizing(figures: dict) -> dict:
     fine = [r["students"] for r in figures["students"] if r["p95_ms"] <= 1000 * LATENCY_BUDGET]
     per_core = (max(fine) / cores) if fine else 0.0
     return {"memory_guarantee_mib": guarantee, "memory_limit_mib": limit, "students_per_core": per_core,
-            "cores": cores}
+            "cores": cores, "lower_bound": bool(fine) and max(fine) == max(r["students"] for r in figures["students"])}
 
 
 def table(figures: dict) -> str:
     s, size = figures["series"], figures["sizing"]
     cpu_series = sum(r["cpu_s"] for r in s["notebooks"])
     per_notebook = ", ".join(f"{r['notebook'][:2]}: {r['cpu_s']:.1f}" for r in s["notebooks"])
-    lines = ["| figure | measured |", "|---|---|",
+    lines = [f"| figure (2 cores shared with other work: load average {figures['machine']['load_average_before']:.1f}"
+             " before the run) | measured |", "|---|---|",
              f"| single-user server (JupyterLab) at rest | RSS {figures['server']['rss_mib']:.0f} MiB, "
              f"PSS {figures['server']['pss_mib']:.0f} MiB |",
              "| one notebook's kernel after it ran (smallest to largest) | "
@@ -262,14 +263,16 @@ def table(figures: dict) -> str:
              f"| CPU for the whole series 00-09 | {cpu_series:.0f} s "
              f"({per_notebook}) |"]
     for r in figures["students"]:
-        lines.append(f"| {r['students']} students dragging the SceneEditor's goal at once | replan p50 "
-                     f"{r['p50_ms']:.0f} ms, p95 {r['p95_ms']:.0f} ms ({r['replans_per_s']:.0f} replans/s) |")
+        lines.append(f"| {r['students']} student{'s' if r['students'] > 1 else ''} dragging the SceneEditor's goal"
+                     f" at once | replan p50 {r['p50_ms']:.0f} ms, p95 {r['p95_ms']:.0f} ms, max {r['max_ms']:.0f} ms"
+                     f" ({r['replans_per_s']:.0f} replans/s, machine CPU {r['machine_cpu_percent']:.0f} %) |")
     lines += [f"| **memory guarantee per user** | **{size['memory_guarantee_mib']} MiB** (server PSS + the two "
               "largest kernels' PSS, rounded up to 64 MiB) |",
               f"| **memory limit per user** | **{size['memory_limit_mib']} MiB** (server RSS + all ten kernels' PSS, "
               "rounded up to 128 MiB) |",
-              f"| **students per core** | **{size['students_per_core']:g}** (the most students tested whose p95 replan "
-              f"stays under {LATENCY_BUDGET * 1000:.0f} ms while all drag at once, per core of {size['cores']}) |"]
+              f"| **students per core** | **{size['students_per_core']:g}**{' or more' if size.get('lower_bound') else ''}"
+              f" (the most students tested whose p95 replan stays under {LATENCY_BUDGET * 1000:.0f} ms while all drag"
+              f" at once, per core of {size['cores']}) |"]
     return "\n".join(lines)
 
 
