@@ -57,3 +57,8 @@ flash: $(BUILD)/mega2560/cylplan.hex
 
 clean:
 	rm -rf $(BUILD)
+
+# The Arduino sketch's copy of the sources (firmware/arduino/cylplan_controller/src, not in git).
+.PHONY: sketch
+sketch:
+	$(MAKE) -C arduino/cylplan_controller sketch-sources

@@ -116,7 +116,9 @@ def test_the_arduino_sketch_compiles_with_arduino_mk(tmp_path):
     if not pathlib.Path("/usr/share/arduino/Arduino.mk").exists() or \
             not pathlib.Path("/usr/share/arduino/hardware/arduino/avr/cores/arduino").exists():
         pytest.skip("Debian's arduino-mk and arduino-core-avr are not installed: the sketch is not compile-checked")
-    done = subprocess.run(["make", "-s", "-C", str(FIRMWARE / "arduino" / "cylplan_controller"),
-                           f"OBJDIR={tmp_path}/obj"], capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert (tmp_path / "obj" / "cylplan_controller.hex").exists()
+    sketch = FIRMWARE / "arduino" / "cylplan_controller"
+    for goal in ("sketch-sources", "all"):
+        done = subprocess.run(["make", "-s", "-C", str(sketch), f"OBJDIR={tmp_path}/obj", goal],
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert list((tmp_path / "obj").glob("cylplan_controller*.hex"))

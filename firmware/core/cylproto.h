@@ -9,6 +9,10 @@
 
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define CYL_VERSION 1
 /* The longest line, counting everything up to and including its '\n'. */
 #define CYL_MAX_FRAME 120
@@ -41,5 +45,9 @@ void cyl_board_estop(void);
 void cyl_board_resume(void);
 /* Nonzero while any joint is still moving (or homing). */
 uint8_t cyl_board_moving(void);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -8,6 +8,10 @@
 
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 void motion_init(void);
 /* Start homing the joints in mask (bit j: joint j+1), toward their switches. */
 void motion_home(uint8_t mask);
@@ -30,5 +34,9 @@ uint8_t motion_tick(uint8_t pressed);
 uint8_t motion_dir_mask(void);
 /* Where a joint is, in steps (for tests and the board). */
 int32_t motion_steps(uint8_t j);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
