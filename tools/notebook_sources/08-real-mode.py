@@ -26,6 +26,12 @@ result = cylplan.plan(scene, seed=0)
 # controller such as `"socket://192.168.1.20:5000"`. On JupyterHub, Binder or any cloud kernel
 # the kernel's machine has no USB port of yours: only a **networked** controller (`socket://…`)
 # is reachable from there.
+#
+# No controller yet? `firmware/` in the repository is a reference one for an Arduino Mega 2560 with four
+# step/direction drivers (a RAMPS 1.4 shield by default): it speaks this protocol, homes each joint on its
+# switch and keeps every move within the joint speeds, accelerations and limits. `firmware/README.md` has the
+# wiring, the one header to configure, flashing with `avrdude` or the Arduino IDE, and a first power-on
+# checklist; then `URL = "/dev/ttyACM0"`.
 
 # %%
 URL = "cylplan://emulator"
