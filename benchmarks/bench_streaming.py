@@ -1,0 +1,85 @@
+"""Sets per second streamed by cylplan.hardware, against the raw stop-and-wait round trip on the same link.
+
+Controllers: the Python emulator over TCP on 127.0.0.1 and over a pty, the C core on a pty, and the AVR
+firmware in simavr (115200 baud) when the firmware tools are installed. The baseline, measured in the same
+run on the same controller, writes a SET frame of the same size with pyserial and reads its ACK, nothing else.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+
+import numpy as np
+import serial
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from cylplan.hardware import connect, start_emulator, stop_emulator  # noqa: E402
+from cylplan.hardware import protocol as p  # noqa: E402
+
+
+def raw_rate(url: str, q: np.ndarray) -> float:
+    port = serial.serial_for_url(url, timeout=2.0)
+    try:
+        seq = 1000
+        port.write(p.encode(seq, "BEG"))
+        port.read_until(b"\n", p.MAX_FRAME)
+        start = time.perf_counter()
+        for k, qk in enumerate(q):
+            seq += 1
+            port.write(p.encode(seq, "SET", k, *p.joints_to_wire(qk)))
+            line = port.read_until(b"\n", p.MAX_FRAME)
+            assert b",ACK," in line, line
+        return len(q) / (time.perf_counter() - start)
+    finally:
+        port.close()
+
+
+def cylplan_rate(url: str, q: np.ndarray) -> float:
+    with connect(url, timeout=0.5) as link:
+        link.approach(q[0], speed_fraction=1.0, progress=False)
+        start = time.perf_counter()
+        run = link.stream(q, rate_hz=1000.0, progress=False)
+        elapsed = time.perf_counter() - start
+        assert run.status == "completed"
+    return len(q) / elapsed
+
+
+def trajectory(n: int) -> np.ndarray:
+    t = np.linspace(0, 1, n)[:, None]
+    return np.array([0.5, 100.0, 100.0, 0.0]) + t * np.array([0.05, 2.0, 2.0, 0.02])  # slow enough for any
+
+
+def controllers():
+    for transport in ("tcp", "pty"):
+        process, url = start_emulator(transport=transport)
+        yield f"Python emulator, {transport}", url, 500, lambda process=process: stop_emulator(process)
+    try:
+        from tests.firmware_helpers import start
+        for kind, label, n in (("host", "C core on the host, pty", 500), ("avr", "AVR firmware in simavr, pty", 150)):
+            controller = start(kind)
+            yield label, controller.url, n, controller.close
+    except BaseException as error:  # pytest's skip outside pytest: no firmware tools here
+        print(f"  (firmware controllers skipped: {error})")
+
+
+def main() -> dict:
+    print("Streaming: sets per second, cylplan.hardware Link.stream against raw pyserial SET/ACK round trips")
+    results = {}
+    for label, url, n, close in controllers():
+        try:
+            q = trajectory(n)
+            raw = max(raw_rate(url, q) for _ in range(2))
+            ours = max(cylplan_rate(url, q) for _ in range(2))
+        finally:
+            close()
+        results[label] = (ours, raw)
+        print(f"  {label:<34s} {ours:8.0f} sets/s   raw round trip {raw:8.0f} /s   ratio {ours / raw:5.2f}")
+    return results
+
+
+if __name__ == "__main__":
+    main()
