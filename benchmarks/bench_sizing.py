@@ -40,7 +40,7 @@ import urllib.request
 import psutil
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb"))
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("0[0-9]-*.ipynb"))  # the series 00-09
 MIB = 1024 * 1024
 LATENCY_BUDGET = 0.25  # seconds: a p95 replan above this no longer feels like dragging
 
