@@ -47,10 +47,10 @@ from typing import Final, SupportsIndex
 import numpy as np
 from mypy_extensions import mypyc_attr
 
-from . import collision, vectors, virtual_goal
+from . import bridge, collision, vectors, virtual_goal
 from .arm import Arm, ArmGeometry
 from .collision import Body, Joints, Row, Vec3, distance3, hypot2
-from .errors import FieldError, ParameterError
+from .errors import FieldError, OutOfWorkspace, ParameterError
 from .joints import exact_joint_solve
 from .obstacles import contains
 from .scene import Scene, json_problem, parse_json, read_text_file, short_path, write_text_file
@@ -66,6 +66,7 @@ class Status(str, Enum):
     NO_VIRTUAL_GOAL = "no_virtual_goal"  # the line leaves W and no proper virtual goal exists
     STEP_LIMIT = "step_limit"            # max_steps taken without reaching the goal
     COLLIDED = "collided"                # paper mode only: its path runs through an obstacle
+    LEFT_WORKSPACE = "left_workspace"    # paper mode only: its printed pipeline stepped outside the joint limits
 
 
 #: (smallest, largest) value of each parameter: every run ends, in bounded time and memory, whatever is chosen.
@@ -76,12 +77,20 @@ PARAMETER_BOUNDS: Final = {
     "q2_step": (0.05, 1000.0), "cone_half_angle": (0.0, math.pi), "max_steps": (1, 100_000),
     "stall_window": (1, 100_000), "max_escapes": (0, 1000), "sweep_spacing": (0.1, 100.0),
     "sweep_margin": (0.0, 1000.0), "vg_t_step": (1e-4, 1.0), "vg_random_tries": (1, 1000),
-    "paper_q2_tries": (1, 1000),
+    "paper_q2_tries": (1, 1000), "bridge_iterations": (0, 100_000),
 }
 #: Largest number of q2 heights the lift search may try (q2's range / q2_step).
 MAX_Q2_TRIES: Final = 2000
 #: Largest number of virtual-goal candidates × obstacles measured at once.
 MAX_VG_ELEMENTS: Final = 5_000_000
+#: mm: how far the corners the shortcut pass starts from may lie from the path.
+SHORTCUT_TOLERANCE: Final = 1.0
+#: Straight lines the shortcut pass may test on one path.
+MAX_SHORTCUT_TRIES: Final = 2000
+#: Random pairs tried when shortening a bridge in joint space (after a greedy pass).
+BRIDGE_SHORTCUT_TRIES: Final = 60
+#: mm: the bridge's poses lie alpha_far apart, clamped to this range.
+BRIDGE_RESOLUTION: Final = (2.0, 50.0)
 #: Seeds: whole numbers in [0, MAX_SEED].
 MAX_SEED: Final = 2**128 - 1
 
@@ -128,6 +137,8 @@ class PlannerParams:
     vg_t_step: float = 0.02        #: step of t_m along m→B (eq. 25)
     vg_random_tries: int = 40      #: new midpoints tried by eq. (27)
     paper_q2_tries: int = 100      #: m of eq. (21) in paper mode
+    bridge_iterations: int = 3000  #: RRT-Connect iterations of the joint-space bridge where the field fails (0: none)
+    shortcut: bool = True          #: shorten the finished path by proven-clear straight lines (corrected mode)
 
     def __post_init__(self):
         if not isinstance(self.mode, str) or self.mode not in ("corrected", "paper"):
@@ -136,7 +147,7 @@ class PlannerParams:
             value = getattr(self, f.name)
             if f.name == "mode":
                 continue
-            if f.name == "escape":
+            if f.name in ("escape", "shortcut"):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, value, "must be True or False")
                 continue
@@ -150,7 +161,8 @@ class PlannerParams:
                 raise ParameterError(f.name, value, "must be a finite number")
             if not low <= value <= high:  # ints compared exactly, before any float conversion
                 raise ParameterError(f.name, _shown(value), f"must lie in [{low:g}, {high:g}] (the planner's budget)")
-            if value == 0 and f.name not in ("k_rep", "arm_margin", "arm_margin_z", "ee_margin", "max_escapes"):
+            if value == 0 and f.name not in ("k_rep", "arm_margin", "arm_margin_z", "ee_margin", "max_escapes",
+                                                 "bridge_iterations"):
                 raise ParameterError(f.name, value, "must be > 0")
         if self.alpha_near > self.alpha_far:
             raise ParameterError("alpha_near", self.alpha_near, f"must not exceed alpha_far ({self.alpha_far})")
@@ -257,6 +269,7 @@ class Plan:
     mode: str = "corrected"
     message: str = ""
     escapes: int = 0
+    bridge_poses: int = 0  #: poses the joint-space bridge added after the field ended (0: no bridge)
 
     @property
     def reached(self) -> bool:
@@ -408,12 +421,17 @@ def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) 
     started = time.perf_counter()
     run = _Run(scene, arm, params, seed, cull)
     status, message = run.execute()
+    if not run.paper:
+        status, message = run.complete(status, message)
     points = np.array(run.points)
-    joints = exact_joint_solve(arm, points)  # §5-1: the exact solve, not eq. (28)-(30)
+    try:
+        joints = exact_joint_solve(arm, points)  # §5-1: the exact solve, not eq. (28)-(30)
+    except OutOfWorkspace:  # only the printed pipeline steps outside W: its path is kept for study
+        status, message, joints = _left_workspace(arm, points)
     status, message, points, joints = _guard(arm, scene, params, status, message, points, joints)
     return Plan(status=status, points=points, joints=joints, virtual_goals=run.virtual_goals,
                 trace=run.trace, steps=run.steps, seconds=time.perf_counter() - started,
-                mode=params.mode, message=message, escapes=run.escapes)
+                mode=params.mode, message=message, escapes=run.escapes, bridge_poses=run.bridge_poses)
 
 
 def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None,
@@ -437,6 +455,17 @@ def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None
     return run.trace[-1]
 
 
+def _left_workspace(arm: Arm, points: np.ndarray) -> tuple[Status, str, np.ndarray]:
+    """The paper mode's end where its pipeline left W: the status, which point and why, and unclipped joints."""
+    outside = np.flatnonzero(~arm.in_workspace(points))
+    k = int(outside[0]) if len(outside) else 0
+    bounds = [name for name, mask in arm.violations(points[k]) if bool(mask)]
+    joints = np.zeros((len(points), 4))
+    joints[:, :3] = arm.ik(points, check=False)  # beyond the limits where the pipeline went: verify shows them
+    return (Status.LEFT_WORKSPACE,
+            f"the paper's pipeline left the workspace at point {k} ({', '.join(bounds) or 'a joint limit'})", joints)
+
+
 def _guard(arm, scene, params, status, message, points, joints):
     """Last line of defence: check every motion of the finished path at zero margin.
 
@@ -451,6 +480,8 @@ def _guard(arm, scene, params, status, message, points, joints):
     if k is None:
         return status, message, points, joints
     if params.mode == "paper":
+        if status is Status.LEFT_WORKSPACE:
+            return status, f"{message}; its path also runs through an obstacle at step {k}", points, joints
         return Status.COLLIDED, f"the paper's path runs through an obstacle at step {k}", points, joints
     return Status.ARM_BLOCKED, f"safety guard cut the path before motion {k}", points[: k + 1], joints[: k + 1]
 
@@ -483,6 +514,7 @@ class _Run:
         self.used_waypoints: list[np.ndarray] = []
         self.steps: int = 0
         self.escapes: int = 0
+        self.bridge_poses: int = 0
         self.clearance_of_last: float = 0.0  # clearance the last pose is known to keep (the start: none known)
         self.pending_events: list[str] = []
         margins = params.margins
@@ -552,6 +584,127 @@ class _Run:
                     return status, f"{reason} at step {self.steps} after {self.escapes} escapes"
                 best, since_best = self._distance_to_target(), 0
         return Status.STEP_LIMIT, f"{self.max_steps} steps taken without reaching the goal"
+
+    # ------------------------------------------- beyond the paper: completion
+    def complete(self, status: Status, message: str) -> tuple[Status, str]:
+        """Bridge a failed field to the goal (``bridge``), then shorten a reached path (corrected mode).
+
+        The bridge answers the field's dead ends (a local minimum, a blocked
+        arm, no virtual goal), not a spent ``max_steps`` budget, and runs only
+        with ``escape`` on: ``escape=False`` is the bare field, as the paper
+        describes it.
+        """
+        p = self.params
+        dead_end = status in (Status.LOCAL_MINIMUM, Status.ARM_BLOCKED, Status.NO_VIRTUAL_GOAL)
+        if dead_end and p.escape and p.bridge_iterations > 0:  # not STEP_LIMIT: that is the caller's budget
+            poses = self._bridge()
+            self.bridge_poses = poses
+            if poses:
+                self._event(f"field ended {status.value}: joint-space bridge of {poses} poses to the goal")
+                message = f"goal reached through a joint-space bridge after the field ended {status.value} ({message})"
+                status = Status.REACHED
+        if status is Status.REACHED and p.shortcut:
+            made = self._shortcut()
+            if made:
+                self._event(f"shortcut pass: {made} straight line(s)")
+        return status, message
+
+    def _bridge(self) -> int:
+        """Join the last pose to the goal by RRT-Connect in joint space; the number of poses added (0: none found)."""
+        goal = self.scene.goal
+        q_goal = self.arm.ik(goal)
+        proof = bridge.Proof(self.margins, self.sweep_margin, self.sweep_spacing)
+        q_from = np.array(self.q[-1])
+        # Poses one field step apart, within bounds that keep the bridge's cost and size sane at any alpha_far.
+        resolution = min(max(self.alpha_far, BRIDGE_RESOLUTION[0]), BRIDGE_RESOLUTION[1])
+        path = bridge.rrt_connect(self.arm, self.obstacles, q_from, q_goal, proof, self.rng,
+                                  self.params.bridge_iterations, resolution=resolution)
+        if path is None:
+            return 0
+        path = bridge.shortcut_joint_path(self.arm, path, self.obstacles, proof, self.rng, BRIDGE_SHORTCUT_TRIES,
+                                          resolution=resolution)
+        dense = bridge.densify(self.arm, path, resolution)
+        g = self.geometry
+        for row in dense[1:].tolist():
+            q: Joints = (float(row[0]), float(row[1]), float(row[2]))
+            self.points.append(g.fk_one(q[0], q[1], q[2]))
+            self.q.append(q)
+        self.points[-1] = _floats(goal)
+        return len(dense) - 1
+
+    def _shortcut(self) -> int:
+        """Replace runs of the finished path by straight lines, each proven clear; the number of lines.
+
+        The path is reduced to its corners (``_corners``); from each corner the
+        farthest later corner joined by a proven line (``_proven_line``) is
+        taken, else the path to the next corner is kept as it was. At most
+        ``MAX_SHORTCUT_TRIES`` lines are tested.
+        """
+        points, poses = self.points, self.q
+        if len(points) < 3:
+            return 0
+        corners = _corners(points, SHORTCUT_TOLERANCE)
+        out_points: list[Vec3] = [points[0]]
+        out_poses: list[Joints] = [poses[0]]
+        a, made, tries = 0, 0, 0
+        while a < len(corners) - 1:
+            line: tuple[list[Vec3], list[Joints]] | None = None
+            b = len(corners) - 1
+            while b > a + 1 and tries < MAX_SHORTCUT_TRIES:
+                tries += 1
+                line = self._proven_line(corners[a], corners[b])
+                if line is not None:
+                    break
+                b -= 1
+            if line is not None:
+                out_points.extend(line[0][1:])
+                out_poses.extend(line[1][1:])
+                made += 1
+                a = b
+            else:
+                i, j = corners[a], corners[a + 1]
+                out_points.extend(points[i + 1: j + 1])
+                out_poses.extend(poses[i + 1: j + 1])
+                a += 1
+        self.points, self.q = out_points, out_poses
+        return made
+
+    def _proven_line(self, i: int, j: int) -> tuple[list[Vec3], list[Joints]] | None:
+        """Points and poses of the straight line from path point i to j, when it is proven clear; else None.
+
+        The same standard as a field step: poses at most alpha_far apart keep
+        the margins, every motion between them passes the motion proof, and the
+        line stays in W. The end effector's own line is tested first: cheapest.
+        """
+        g = self.geometry
+        a, b = self.points[i], self.points[j]
+        d = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+        for row in self.rows:
+            if collision.entry_one(a, d, row, self.ee_margin, self.ee_margin) is not None:
+                return None
+        if not g.segment_in_workspace(a, b, 2.0):
+            return None
+        count = max(1, int(math.ceil(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / self.alpha_far)))
+        f, f_z, f_ee = self.margins
+        points: list[Vec3] = [a]
+        poses: list[Joints] = [self.q[i]]
+        for k in range(1, count):
+            t = k / count
+            q_ik = g.ik_one(a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2])
+            q = g.clip_one(q_ik[0], q_ik[1], q_ik[2])
+            body = collision.body_one(g, q[0], q[1], q[2])
+            for row in self.rows:
+                if collision.body_hits_one(body, row, f, f_z, f_ee):
+                    return None
+            points.append(g.fk_one(q[0], q[1], q[2]))
+            poses.append(q)
+        points.append(b)
+        poses.append(self.q[j])
+        margin = self.sweep_margin
+        for k in collision.suspect_motions(g, poses, self.rows, collision.hit_reach(margin, margin, margin)):
+            if collision.motion_meets(g, poses[k], poses[k + 1], self.rows, margin, self.sweep_spacing):
+                return None
+        return points, poses
 
     # ------------------------------------------------------ corrected step
     # The inner loop runs on plain floats (collision.*_one, Arm.geometry): among a
@@ -926,7 +1079,9 @@ class _Run:
         self.pending_events = []
 
     def _event(self, event: str) -> None:
-        """Add an event to the last step's record."""
+        """Add an event to the last step's record (a plan that took no step has none: its message tells)."""
+        if not self.trace.rows:
+            return
         row = self.trace.rows[-1]
         self.trace.rows[-1] = row[:8] + (row[8] + (event,),)
 
@@ -960,6 +1115,35 @@ class _Bounds:
             self.parked_from = min([s for s in self.stored if s > limit], default=math.inf)
         stored = self.stored
         return [i for i in self.active if stored[i] - odometer <= within]
+
+
+def _corners(points: list[Vec3], tolerance: float) -> list[int]:
+    """Indices of the points a polyline within ``tolerance`` mm of the path needs (Douglas–Peucker), in order."""
+    n = len(points)
+    keep = [False] * n
+    keep[0] = keep[n - 1] = True
+    stack: list[tuple[int, int]] = [(0, n - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        a, b = points[i], points[j]
+        d = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+        length_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        worst, at = -1.0, i + 1
+        for k in range(i + 1, j):
+            p = points[k]
+            t = 0.0
+            if length_sq > 0.0:
+                t = min(max(((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1] + (p[2] - a[2]) * d[2]) / length_sq, 0.0), 1.0)
+            gap = distance3(p, (a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2]))
+            if gap > worst:
+                worst, at = gap, k
+        if worst > tolerance:
+            keep[at] = True
+            stack.append((i, at))
+            stack.append((at, j))
+    return [k for k in range(n) if keep[k]]
 
 
 def _floats(v) -> Vec3:

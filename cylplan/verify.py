@@ -190,7 +190,8 @@ def verify(plan, scene, arm: Arm | None = None, max_motion: float = 0.5, max_sam
     if len(points) and finite_points[-1]:
         goal_gap = float(np.linalg.norm(points[-1] - scene.goal))
     starts, ends = start_gap <= JOIN_TOLERANCE, goal_gap <= JOIN_TOLERANCE
-    problem = _status_problem(status, len(points), ends, collision, goal_gap)
+    problem = _status_problem(status, len(points), ends, collision, goal_gap,
+                              left=bool(len(limit_violations) or len(outside)))
     safe = not (collision or len(limit_violations) or len(outside) or len(mismatch))
     return Report(ok=bool(safe and starts and ends and not problem), collision=collision, first_collision=colliding_at,
                   min_clearance=min_clearance, limit_violations=tuple(int(i) for i in limit_violations),
@@ -222,7 +223,8 @@ def _status_text(status) -> str | None:
     return value if isinstance(value, str) else repr(value)[:40]
 
 
-def _status_problem(status: str | None, count: int, ends: bool, collision: bool, goal_gap: float) -> str:
+def _status_problem(status: str | None, count: int, ends: bool, collision: bool, goal_gap: float,
+                    left: bool) -> str:
     """How the reported status disagrees with the path, or "" when it agrees."""
     if status is None or count == 0:
         return ""
@@ -232,7 +234,9 @@ def _status_problem(status: str | None, count: int, ends: bool, collision: bool,
         return "status says collided, but no collision was found"
     if status in _MOVING_STATUSES and ends:
         return f"status says {status}, but the path ends at the goal"
-    if status not in ("reached", "collided") + _MOVING_STATUSES:
+    if status == "left_workspace" and not left:
+        return "status says left_workspace, but every joint set is inside the limits and W"
+    if status not in ("reached", "collided", "left_workspace") + _MOVING_STATUSES:
         return f"status {status!r} is not a status cylplan knows"
     return ""
 

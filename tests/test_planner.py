@@ -133,8 +133,18 @@ def test_no_virtual_goal_status():
     start = arm.fk([0.2, 100, 2.5])
     goal = arm.fk([1.8, 100, 2.5])
     scene = cylplan.Scene(obstacles=[], start=start, goal=goal, arm=arm)
+    field = cylplan.plan(scene, params=cylplan.PlannerParams(vg_random_tries=3, escape=False))
+    assert field.status is Status.NO_VIRTUAL_GOAL
+    assert len(field.points) == 1 and cylplan.verify(field, scene).safe
+
+
+def test_the_bridge_goes_where_no_virtual_goal_can():
+    # The same thin annulus: the joint-space bridge needs no virtual goal, since joint motions stay in W.
+    arm = cylplan.Arm(q3_limits=(0.0, 5.0))
+    scene = cylplan.Scene(obstacles=[], start=arm.fk([0.2, 100, 2.5]), goal=arm.fk([1.8, 100, 2.5]), arm=arm)
     result = cylplan.plan(scene, params=cylplan.PlannerParams(vg_random_tries=3))
-    assert result.status is Status.NO_VIRTUAL_GOAL
+    assert result.status is Status.REACHED and "bridge" in result.message
+    assert cylplan.verify(result, scene).ok
 
 
 def test_arm_blocked_status():

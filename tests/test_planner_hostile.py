@@ -29,7 +29,7 @@ def check_ended(result, params):
     assert isinstance(result.status, Status)
     assert np.isfinite(result.points).all() and np.isfinite(result.joints).all()
     assert len(result.trace) <= params.max_steps and result.steps <= params.max_steps
-    assert len(result.points) <= 2 * result.steps + 1
+    assert len(result.points) <= 2 * result.steps + 1 + result.bridge_poses
     if params.mode == "corrected":
         assert not cylplan.verify(result, result_scene(result)).collision
 
