@@ -49,7 +49,8 @@ def poses_keep_margins(arm: Arm, q: np.ndarray, obstacles: np.ndarray, proof: Pr
     """(M,) True where the pose q (M, 3) keeps the planner's margins from every obstacle."""
     if len(obstacles) == 0:
         return np.ones(len(q), dtype=bool)
-    return ~collision.body_hits(arm, _with_q4(q), obstacles, *proof.margins).any(axis=-1)
+    hits = np.asarray(collision.body_hits(arm, _with_q4(q), obstacles, *proof.margins).any(axis=-1))
+    return np.logical_not(hits)
 
 
 def first_bad_motion(arm: Arm, q: np.ndarray, obstacles: np.ndarray, proof: Proof) -> int | None:
@@ -95,13 +96,15 @@ def segment_clear(arm: Arm, q_a: np.ndarray, q_b: np.ndarray, obstacles: np.ndar
 class _Tree:
     """An RRT: poses (scaled for nearest-neighbour search) and each pose's parent."""
 
-    def __init__(self, root: np.ndarray, scale: np.ndarray, capacity: int):
-        self.q = np.empty((capacity, 3))
-        self.scaled = np.empty((capacity, 3))
-        self.parent = np.empty(capacity, dtype=int)
+    def __init__(self, chain: np.ndarray, scale: np.ndarray, capacity: int):
+        """A tree whose first nodes are ``chain``: each pose the child of the one before (a path already proven)."""
+        self.q = np.empty((max(capacity, 2 * len(chain)), 3))
+        self.scaled = np.empty_like(self.q)
+        self.parent = np.empty(len(self.q), dtype=int)
         self.scale = scale
         self.size = 0
-        self.add(root, -1)
+        for k, q in enumerate(chain):
+            self.add(q, k - 1)
 
     def add(self, q: np.ndarray, parent: int) -> int:
         if self.size == len(self.q):
@@ -126,23 +129,27 @@ class _Tree:
         return out
 
 
-def rrt_connect(arm: Arm, obstacles: np.ndarray, q_start, q_goal, proof: Proof, rng: np.random.Generator,
-                iterations: int, step: float = 40.0, resolution: float = 12.0) -> np.ndarray | None:
-    """A proven-clear joint path (K, 3) from q_start to q_goal by RRT-Connect, or None within ``iterations``.
+def rrt_connect(arm: Arm, obstacles: np.ndarray, start_chain, q_goal, proof: Proof, rng: np.random.Generator,
+                iterations: int, step: float = 150.0, resolution: float = 12.0) -> np.ndarray | None:
+    """A proven-clear joint path (K, 3) from start_chain[0] to q_goal by RRT-Connect, or None within ``iterations``.
 
-    Each iteration draws one pose uniformly inside the joint limits, extends
-    one tree toward it by at most ``step`` (mm of end-effector motion), and
-    pulls the other tree toward the new pose as far as proven clear (the
-    "connect" heuristic); then the trees swap roles. Motions are checked with
-    poses at most ``resolution`` mm apart.
+    ``start_chain`` (M, 3) is a path already proven from its first pose (the
+    field's path up to where it gave up): it seeds the start tree, so the
+    bridge may leave from any pose the field visited, and the returned path
+    begins with a prefix of it. Each iteration draws one pose uniformly inside
+    the joint limits, extends one tree toward it by at most ``step`` (mm of
+    end-effector motion), and pulls the other tree toward the new pose as far
+    as proven clear (the "connect" heuristic); then the trees swap roles.
+    Motions are checked with poses at most ``resolution`` mm apart.
     """
     scale = joint_scale(arm)
     low, high = arm.limits[:3, 0], arm.limits[:3, 1]
-    q_start, q_goal = np.asarray(q_start, dtype=float)[:3], np.asarray(q_goal, dtype=float)[:3]
-    if segment_clear(arm, q_start, q_goal, obstacles, proof, resolution) is not None:
-        return np.stack([q_start, q_goal])
-    from_start = _Tree(q_start, scale, 256)
-    trees = [from_start, _Tree(q_goal, scale, 256)]
+    chain = np.asarray(start_chain, dtype=float).reshape(-1, 3)
+    q_goal = np.asarray(q_goal, dtype=float)[:3]
+    if segment_clear(arm, chain[-1], q_goal, obstacles, proof, resolution) is not None:
+        return np.vstack([chain, q_goal])
+    from_start = _Tree(chain, scale, 256)
+    trees = [from_start, _Tree(q_goal[None, :], scale, 256)]
     for _ in range(iterations):
         grow, other = trees
         sample = rng.uniform(low, high)
@@ -187,25 +194,25 @@ def shortcut_joint_path(arm: Arm, path: np.ndarray, obstacles: np.ndarray, proof
     it reaches in one clear motion), then ``tries`` random pairs, as in
     OMPL's path simplification.
     """
-    path = [np.asarray(q, dtype=float) for q in path]
-    greedy = [path[0]]
+    poses = [np.asarray(q, dtype=float) for q in path]
+    greedy = [poses[0]]
     i = 0
-    while i < len(path) - 1:
-        for j in range(len(path) - 1, i, -1):
-            if j == i + 1 or segment_clear(arm, path[i], path[j], obstacles, proof, resolution) is not None:
-                greedy.append(path[j])
+    while i < len(poses) - 1:
+        for j in range(len(poses) - 1, i, -1):
+            if j == i + 1 or segment_clear(arm, poses[i], poses[j], obstacles, proof, resolution) is not None:
+                greedy.append(poses[j])
                 i = j
                 break
-    path = greedy
+    poses = greedy
     for _ in range(tries):
-        if len(path) < 3:
+        if len(poses) < 3:
             break
-        i, j = sorted(int(k) for k in rng.choice(len(path), size=2, replace=False))
+        i, j = sorted(int(k) for k in rng.choice(len(poses), size=2, replace=False))
         if j - i < 2:
             continue
-        if segment_clear(arm, path[i], path[j], obstacles, proof, resolution) is not None:
-            path = path[: i + 1] + path[j:]
-    return np.array(path)
+        if segment_clear(arm, poses[i], poses[j], obstacles, proof, resolution) is not None:
+            poses = poses[: i + 1] + poses[j:]
+    return np.array(poses)
 
 
 def densify(arm: Arm, path: np.ndarray, resolution: float) -> np.ndarray:

@@ -137,7 +137,7 @@ class PlannerParams:
     vg_t_step: float = 0.02        #: step of t_m along m→B (eq. 25)
     vg_random_tries: int = 40      #: new midpoints tried by eq. (27)
     paper_q2_tries: int = 100      #: m of eq. (21) in paper mode
-    bridge_iterations: int = 3000  #: RRT-Connect iterations of the joint-space bridge where the field fails (0: none)
+    bridge_iterations: int = 10000  #: RRT-Connect iterations of the joint-space bridge where the field fails (0: none)
     shortcut: bool = True          #: shorten the finished path by proven-clear straight lines (corrected mode)
 
     def __post_init__(self):
@@ -610,19 +610,27 @@ class _Run:
         return status, message
 
     def _bridge(self) -> int:
-        """Join the last pose to the goal by RRT-Connect in joint space; the number of poses added (0: none found)."""
+        """Join the field's path to the goal by RRT-Connect in joint space; the poses added (0: none found).
+
+        The bridge may leave from any pose the field visited (its whole path
+        seeds RRT-Connect's start tree); the field's path is kept up to there.
+        """
         goal = self.scene.goal
         q_goal = self.arm.ik(goal)
         proof = bridge.Proof(self.margins, self.sweep_margin, self.sweep_spacing)
-        q_from = np.array(self.q[-1])
+        chain = np.array(self.q)
         # Poses one field step apart, within bounds that keep the bridge's cost and size sane at any alpha_far.
         resolution = min(max(self.alpha_far, BRIDGE_RESOLUTION[0]), BRIDGE_RESOLUTION[1])
-        path = bridge.rrt_connect(self.arm, self.obstacles, q_from, q_goal, proof, self.rng,
+        path = bridge.rrt_connect(self.arm, self.obstacles, chain, q_goal, proof, self.rng,
                                   self.params.bridge_iterations, resolution=resolution)
         if path is None:
             return 0
-        path = bridge.shortcut_joint_path(self.arm, path, self.obstacles, proof, self.rng, BRIDGE_SHORTCUT_TRIES,
-                                          resolution=resolution)
+        kept = 1
+        while kept < min(len(path), len(chain)) and np.array_equal(path[kept], chain[kept]):
+            kept += 1
+        self.points, self.q = self.points[:kept], self.q[:kept]
+        path = bridge.shortcut_joint_path(self.arm, path[kept - 1:], self.obstacles, proof, self.rng,
+                                          BRIDGE_SHORTCUT_TRIES, resolution=resolution)
         dense = bridge.densify(self.arm, path, resolution)
         g = self.geometry
         for row in dense[1:].tolist():
