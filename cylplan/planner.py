@@ -18,7 +18,16 @@ has (``trap-near-core``). When progress stalls, the corrected planner escapes
 through a temporary waypoint around the blocking cylinder (a ring around it,
 over its top, or random nearby points, as in Barraquand and Latombe's
 randomized path planner), reachable from the stall point in a straight,
-proven-clear line.
+proven-clear line. Where the field still reaches a dead end (escapes spent,
+or no virtual goal toward the target), a joint-space RRT-Connect bridge
+(``bridge``) joins the path the field found to the goal, held to the same
+margins and motion proof. A reached path is then shortened by a shortcut pass:
+from each corner to the farthest later corner a straight line proven clear by
+the same tests replaces the field's way round (``shortcut=False`` keeps the
+field's path; the trace always shows the field's steps).
+
+The paper mode keeps its printed pipeline's path whole wherever it goes: a
+path that steps outside the joint limits ends ``Status.LEFT_WORKSPACE``.
 
 Speed, without changing a decision: per obstacle, lower bounds on its distance
 from P_h and from the arm body rule most obstacles out of each step's tests

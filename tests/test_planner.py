@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cylplan
-from cylplan import Status
+from cylplan import PlannerParams, Status
 
 
 def _safe_but_short(report):
@@ -231,3 +231,75 @@ def test_scenes_and_plans_survive_pickle_and_deepcopy(plans):
         np.testing.assert_array_equal(result2.points, result.points)
         assert len(result2.trace) == len(result.trace) and result2.trace[5].alpha == result.trace[5].alpha
         np.testing.assert_array_equal(cylplan.plan(scene2).points, result.points)
+
+
+# --------------------------------------------------- beyond the paper: completion
+def long_way_round_scene():
+    """The long-way arm (q1 in [-20°, 250°]): from 224° to -13°, where the straight line crosses the core."""
+    from cylplan.bench.scenes import LONG_WAY_ARM as arm
+    base = cylplan.random_scene(0, arm=arm)
+    return base.replace(start=arm.fk([3.9096, 161.2487, 403.2548]), goal=arm.fk([-0.2252, 56.5828, 24.6013]))
+
+
+def test_the_paper_mode_ends_left_workspace_and_keeps_its_path():
+    scene = long_way_round_scene()
+    result = cylplan.plan(scene, params=PlannerParams(mode="paper"))
+    assert result.status is Status.LEFT_WORKSPACE and "left the workspace at point" in result.message
+    report = cylplan.verify(result, scene)
+    assert report.limit_violations and report.status_agrees  # kept whole, for study: verify shows where
+    assert len(result.points) == len(result.joints) > report.limit_violations[0] + 1
+
+
+def test_where_one_virtual_goal_is_not_enough_the_corrected_planner_still_arrives():
+    scene = long_way_round_scene()
+    assert cylplan.plan(scene, params=PlannerParams(escape=False)).status is Status.NO_VIRTUAL_GOAL
+    result = cylplan.plan(scene)
+    assert result.status is Status.REACHED and result.bridge_poses > 0
+    assert cylplan.verify(result, scene).ok
+
+
+def test_thin_posts_that_stall_the_field_are_bridged():
+    from cylplan.bench.scenes import thin_posts_scene
+    bridged = 0
+    for seed in range(8):  # seed 4 stalls the field and its escapes: the bridge threads the posts
+        scene = thin_posts_scene(seed)
+        result = cylplan.plan(scene, seed=seed)
+        assert result.status is Status.REACHED, (seed, result.message)
+        assert cylplan.verify(result, scene).ok
+        bridged += result.bridge_poses > 0
+    assert bridged  # the set does need the bridge somewhere
+
+
+def test_the_shortcut_pass_shortens_and_keeps_the_field_s_steps():
+    from cylplan.bench.metrics import vertical_reversals
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    raw = cylplan.plan(scene, params=PlannerParams(shortcut=False))
+    short = cylplan.plan(scene)
+    assert raw.steps == short.steps and len(raw.trace) == len(short.trace)  # the same field, then the pass
+    assert short.length < raw.length and cylplan.verify(short, scene).ok
+    assert vertical_reversals(raw.points) > 6 >= vertical_reversals(short.points)  # no q2 chatter left
+    assert any("shortcut pass" in e for _, e in short.events)
+
+
+def test_shortcuts_on_hard_scenes_are_safe_and_never_longer():
+    for seed in range(25):
+        scene = cylplan.random_scene(seed, hard=True)
+        raw = cylplan.plan(scene, params=PlannerParams(shortcut=False), seed=seed)
+        short = cylplan.plan(scene, seed=seed)
+        assert short.status is raw.status
+        assert short.length <= raw.length + 1e-6
+        assert cylplan.verify(short, scene).ok == cylplan.verify(raw, scene).ok
+
+
+def test_completed_plans_are_deterministic_per_seed():
+    scene = long_way_round_scene()
+    first, again = cylplan.plan(scene, seed=5), cylplan.plan(scene, seed=5)
+    assert np.array_equal(first.points, again.points) and first.message == again.message
+    assert cylplan.plan(scene, seed=2**128 - 1).status is Status.REACHED
+
+
+def test_shortcut_must_be_a_bool():
+    with pytest.raises(cylplan.ParameterError, match="shortcut"):
+        PlannerParams(shortcut=1)
+    with pytest.raises(cylplan.ParameterError, match="bridge_iterations"):
+        PlannerParams(bridge_iterations=2.5)

@@ -98,7 +98,10 @@ def dense_scene(seed: int, arm: Arm | None = None) -> Scene:
 
 
 def thin_posts_scene(seed: int, arm: Arm | None = None) -> Scene:
-    """4–8 posts of radius 5–12 mm and height 450–620 mm within 100 mm of the inner radius.
+    """6–12 posts of radius 5–12 mm and height 500–700 mm within 120 mm of the inner radius.
+
+    Posts above 692 mm are too tall for the default arm to pass over (its
+    horizontal arm rises to 682 mm, and keeps F_z = 10 mm over a top).
 
     Start and goal lie in the inner part of the workspace too, so the way
     between them runs among the posts, close to the column.
@@ -108,14 +111,15 @@ def thin_posts_scene(seed: int, arm: Arm | None = None) -> Scene:
     inner = arm.workspace_bounds().r_inner
     for _ in range(1000):
         rows: list[tuple[float, float, float, float]] = []
-        count = int(rng.integers(4, 9))
-        for _ in range(200):
+        count = int(rng.integers(6, 13))
+        low, high = arm.q1_limits
+        for _ in range(300):
             if len(rows) == count:
                 break
             radius = float(rng.uniform(5.0, 12.0))
-            r = float(rng.uniform(inner + radius + 3.0, inner + 100.0))
-            angle = float(rng.uniform(0.0, 2 * math.pi))
-            _add_if_free(rows, arm, (r * math.cos(angle), r * math.sin(angle), radius, float(rng.uniform(450, 620))))
+            r = float(rng.uniform(inner + radius + 3.0, inner + 120.0))
+            angle = float(rng.uniform(low, high)) + math.pi / 2  # the arm's q1 = 0 points along +y
+            _add_if_free(rows, arm, (r * math.cos(angle), r * math.sin(angle), radius, float(rng.uniform(500, 700))))
         if len(rows) < 4:
             continue
         scene = _with_start_and_goal(rng, arm, rows, f"thin-posts-{seed}", reach=(0.0, 220.0))
