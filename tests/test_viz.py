@@ -124,7 +124,7 @@ def test_viewer_moves_obstacles_and_draws_paths(six):
 
 def test_animation_has_at_most_max_frames_and_a_scale_track(six):
     scene, result = six
-    joints = np.repeat(result.joints, 4, axis=0)
+    joints = np.repeat(result.joints, -(-1000 // len(result.joints)), axis=0)  # more sets than frames
     data = ms.animation_command(scene.arm, joints, max_frames=500).lower()
     arm_clip = next(a["clip"] for a in data["animations"] if a["path"] == "/cylplan/arm/arm")
     tracks = {t["name"]: t for t in arm_clip["tracks"]}
