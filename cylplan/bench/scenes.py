@@ -129,7 +129,7 @@ def thin_posts_scene(seed: int, arm: Arm | None = None) -> Scene:
 
 
 def long_way_scene(seed: int) -> Scene:
-    """``LONG_WAY_ARM``: start at q1 in [200°, 245°], goal at q1 in [−15°, 30°], 3–6 cylinders.
+    """``LONG_WAY_ARM``: start at q1 in [200°, 245°] just outside the core, goal at q1 in [−15°, 30°], 3–6 cylinders.
 
     The short way between them crosses q1's gap (250° to 340°), outside the
     workspace: the path must turn the long way round, through 220° or more.
@@ -140,9 +140,10 @@ def long_way_scene(seed: int) -> Scene:
     for _ in range(1000):
         rows = _scattered_cylinders(rng, arm, int(rng.integers(3, 7)), (20.0, 70.0), (100.0, 500.0))
         ends = []
-        for low, high in ((200.0, 245.0), (-15.0, 30.0)):
+        # The start just outside the core, where one virtual goal cannot see round it; the goal anywhere.
+        for (low, high), (near, far) in (((200.0, 245.0), (0.0, 0.15)), ((-15.0, 30.0), (0.2, 1.0))):
             q = np.array([float(to_radians(rng.uniform(low, high))), rng.uniform(q2_low, q2_high),
-                          rng.uniform(q3_low + 0.2 * (q3_high - q3_low), q3_high)])
+                          rng.uniform(q3_low + near * (q3_high - q3_low), q3_low + far * (q3_high - q3_low))])
             ends.append(np.round(arm.fk(q), 3))
         if _clear(arm, rows, ends[0]) and _clear(arm, rows, ends[1]):
             return _scene(rows, ends[0], ends[1], arm, f"arm-long-way-{seed}")
