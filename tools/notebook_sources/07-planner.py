@@ -6,6 +6,7 @@
 # 2. Scrub through the trace step by step: vectors, cone, events.
 # 3. Edit a scene and watch the path replan.
 # 4. Meet a local minimum (which the paper says cannot happen) and its escape.
+# 5. See what cylplan adds where the field alone is not enough: a bridge and a shortcut pass.
 
 # %%
 import time
@@ -38,8 +39,9 @@ print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
 # %% [markdown]
 # The statuses: **reached**; **local_minimum** (progress stalled and no escape worked);
 # **arm_blocked** (no q2 height clears the arm); **no_virtual_goal** (the line leaves W and no
-# proper V_g exists); **step_limit**; and **collided**, which only the paper's own pipeline can
-# return. The planner always ends with one of them.
+# proper V_g exists); **step_limit**; and **collided** and **left_workspace**, which only the
+# paper's own pipeline can return (its path runs through an obstacle, or steps outside the joint
+# limits; either way the path is kept for study). The planner always ends with one of them.
 
 # %% tags=["nbval-check-output"]
 short = cylplan.plan(scene, params=params.replace(max_steps=20))
@@ -89,6 +91,45 @@ fig, axes = plt.subplots(1, 2, figsize=(12, 6))
 top_view(trap, plain, ax=axes[0], title="trap-near-core, no escape")
 top_view(trap, escaped, ax=axes[1], title="trap-near-core, with escape")
 plt.show()
+
+# %% [markdown]
+# ## When the field is not enough: the bridge and the shortcut pass
+# Two additions of cylplan's, both held to the same margins and motion proof as a field step:
+#
+# - **The shortcut pass.** The field's path bends round every obstacle it feels, and lifts and
+#   drops q2 step by step over the tops (the zig-zag of heights you may see with the pass off).
+#   Once a path is found, each of its corners is joined to the farthest later corner that a
+#   straight, proven-clear line can reach. `shortcut=False` keeps the field's own path.
+# - **The bridge.** Where the field reaches a dead end with its escapes spent, or finds no
+#   virtual goal (a goal "the long way round" a wide q1 sector), a joint-space RRT-Connect
+#   joins the field's path to the goal. Joint motions between poses inside the limits stay in
+#   W, so no virtual goal is needed. The message and the trace's events say when it ran.
+
+# %% tags=["nbval-check-output"]
+from cylplan.bench.metrics import vertical_reversals
+
+field_path = cylplan.plan(scene, params=params.replace(shortcut=False), seed=0)
+for label, r in (("field's path", field_path), ("after the pass", result)):
+    print(f"{label:>14}: {r.length:6.1f} mm, {len(r.points):3d} points,",
+          f"height reverses {vertical_reversals(r.points):2d} times (by > 1 mm)")
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+heights_figure(scene, field_path, ax=axes[0])
+axes[0].set_title("shortcut=False: the field's own path")
+heights_figure(scene, result, ax=axes[1])
+axes[1].set_title("default: after the shortcut pass")
+plt.show()
+
+# %% tags=["nbval-check-output"]
+from cylplan.bench.scenes import long_way_scene
+
+far = long_way_scene(32)  # the field finds no virtual goal here
+print("q1 limits (deg):", np.round(np.degrees(far.arm.q1_limits), 1))
+for label, p in (("field alone", params.replace(escape=False)), ("cylplan", params)):
+    r = cylplan.plan(far, params=p, seed=0)
+    print(f"{label:>11}: {r.status.value}, bridge poses {r.bridge_poses},",
+          "verify", "clean" if cylplan.verify(r, far).ok else "not clean")
 
 # %% [markdown]
 # ## And the paper's pipeline?
