@@ -343,3 +343,11 @@ def test_step_explorer_moves_its_arrows_instead_of_replacing_them(six):
     record = explorer.record()
     assert arrow_length_mm(explorer.viewer, "attract") == pytest.approx(explorer.unit.value)
     assert all(f"/cylplan/vectors/repel_{i}/head" in after for i, _ in record.repels)
+
+
+def test_scene_editor_gives_the_bridge_a_small_budget_unless_told_otherwise():
+    from cylplan.widgets.explorers import EDITOR_BRIDGE_ITERATIONS
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    editor = W.SceneEditor(scene, background=False)
+    assert editor.params.bridge_iterations == EDITOR_BRIDGE_ITERATIONS < cylplan.PlannerParams().bridge_iterations
+    assert W.SceneEditor(scene, params=cylplan.PlannerParams(), background=False).params.bridge_iterations == 10000

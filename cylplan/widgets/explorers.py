@@ -228,6 +228,10 @@ class StepExplorer(widgets.VBox):
         ])
 
 
+#: RRT-Connect iterations the SceneEditor's replans give the bridge (a dead end then answers within ~0.3 s).
+EDITOR_BRIDGE_ITERATIONS = 2000
+
+
 class SceneEditor(widgets.VBox):
     """Move an obstacle or the goal and the path is replanned and redrawn at once (§6).
 
@@ -236,12 +240,16 @@ class SceneEditor(widgets.VBox):
     latest scene; the worker plans that one next, so a fast drag never queues
     stale plans and the last position always wins. In a kernel the replans run
     on a worker thread (``background=True``); ``settle()`` waits for them.
+
+    By default the planner's bridge gets ``EDITOR_BRIDGE_ITERATIONS`` instead
+    of its 10 000 iterations, so that a drag through a spot with no way in
+    answers in a fraction of a second; ``params=PlannerParams()`` gives it all.
     """
 
     def __init__(self, scene, params: PlannerParams | None = None, seed: int = 0, height: int = 460,
                  background: bool | None = None):
         self.base = scene
-        self.params = params or PlannerParams()
+        self.params = params or PlannerParams(bridge_iterations=EDITOR_BRIDGE_ITERATIONS)
         self.seed = seed
         self.background = _in_kernel() if background is None else background
         self.obstacles = [Cylinder(c.x, c.y, c.radius, c.height, c.name) for c in scene.obstacles]

@@ -65,7 +65,8 @@ plt.show()
 # ## Edit the scene
 # Pick an obstacle and move it, or move the goal: the path is replanned and redrawn at once
 # (tens of milliseconds). An invalid scene, say an obstacle on the start, is refused with the
-# reason, and the last valid one stays.
+# reason, and the last valid one stays. (The editor gives the bridge, below, a smaller budget,
+# so a drag through a spot with no way in answers at once.)
 
 # %%
 SceneEditor(scene)
