@@ -351,3 +351,24 @@ def test_scene_editor_gives_the_bridge_a_small_budget_unless_told_otherwise():
     editor = W.SceneEditor(scene, background=False)
     assert editor.params.bridge_iterations == EDITOR_BRIDGE_ITERATIONS < cylplan.PlannerParams().bridge_iterations
     assert W.SceneEditor(scene, params=cylplan.PlannerParams(), background=False).params.bridge_iterations == 10000
+
+
+def test_a_replan_that_raises_leaves_the_editor_working():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    editor = W.SceneEditor(scene, background=True)
+    assert editor.settle(10)
+    failing = {"left": 1}
+    real_plan = editor._plan
+
+    def plan_failing_once(s):
+        if failing["left"]:
+            failing["left"] -= 1
+            raise RuntimeError("the planner broke")
+        return real_plan(s)
+
+    editor._plan = plan_failing_once
+    editor.goal["y"].value = editor.goal["y"].value + 5.0
+    assert editor.settle(10) and "replan failed" in editor.readout.value and "the planner broke" in editor.readout.value
+    before = editor.replans
+    editor.goal["y"].value = editor.goal["y"].value + 5.0
+    assert editor.settle(10) and editor.replans == before + 1 and "reached" in editor.readout.value

@@ -320,7 +320,10 @@ class SceneEditor(widgets.VBox):
                     self._busy = False
                     self._idle.set()
                     return
-            self._replan(job)
+            try:
+                self._replan(job)
+            except Exception as error:  # noqa: BLE001 — the worker must never die and leave the editor busy
+                self.readout.value = f"<b>replan failed:</b> {html.escape(f'{type(error).__name__}: {error}')}"
 
     def settle(self, timeout: float = 30.0) -> bool:
         """Wait until no replan is running or waiting; True if so."""
