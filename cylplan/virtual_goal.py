@@ -142,19 +142,23 @@ def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: np.ra
         else:
             n_d = float(rng.uniform(0.05, 0.95))
             m = moved_midpoint_paper(p_h, p_g, n_d) if paper else moved_midpoint(p_h, p_g, n_d)
-        for direction in search_directions(arm, m, p_h, p_g, paper):
-            b = boundary_point(arm, m, direction)
-            if b is None:
-                continue
-            candidates = line_points(m, b, t_values)
-            if not paper:  # cheap vectorised tests first; is_proper below still decides
-                keep = arm.in_workspace(candidates) & clears_core(arm, p_h, candidates) & clears_core(arm, candidates, p_g)
-                if len(obstacle_array):
-                    keep &= ~body_hits(arm, arm.ik(candidates, check=False), obstacle_array, *margins).any(axis=-1)
-                candidates = candidates[keep]
+        lines = [line_points(m, b, t_values) for b in (boundary_point(arm, m, d)
+                                                        for d in search_directions(arm, m, p_h, p_g, paper))
+                 if b is not None]
+        if not lines:
+            continue
+        candidates = np.concatenate(lines)  # every search line of this m, in order: the first proper one wins
+        if paper:
             for v_g in candidates:
-                proper = (is_proper_paper(arm, obstacle_array, p_h, p_g, v_g) if paper
-                          else is_proper(arm, obstacle_array, p_h, p_g, v_g, margins))
-                if proper:
+                if is_proper_paper(arm, obstacle_array, p_h, p_g, v_g):
                     return v_g
+            continue
+        # Corrected eq. (26) on all of them at once: in W, the arm clear, neither line through the core;
+        # then, for the survivors in order, the exact line-in-W test that decides.
+        keep = arm.in_workspace(candidates) & clears_core(arm, p_h, candidates) & clears_core(arm, candidates, p_g)
+        if len(obstacle_array):
+            keep &= ~body_hits(arm, arm.ik(candidates, check=False), obstacle_array, *margins).any(axis=-1)
+        for v_g in candidates[keep]:
+            if segment_in_workspace(arm, p_h, v_g) and segment_in_workspace(arm, v_g, p_g):
+                return v_g
     return None
