@@ -152,7 +152,7 @@ def rrt_connect(arm: Arm, obstacles: np.ndarray, start_chain, q_goal, proof: Pro
     trees = [from_start, _Tree(q_goal[None, :], scale, 256)]
     for _ in range(iterations):
         grow, other = trees
-        sample = rng.uniform(low, high)
+        sample = _sample(rng, low, high)
         new = _extend(arm, grow, sample, obstacles, proof, step, resolution, whole=False)
         if new is not None:
             reached = _extend(arm, other, grow.q[new], obstacles, proof, step, resolution, whole=True)
@@ -162,6 +162,23 @@ def rrt_connect(arm: Arm, obstacles: np.ndarray, start_chain, q_goal, proof: Pro
                 return path if grow is from_start else path[::-1]
         trees.reverse()
     return None
+
+
+def _sample(rng: np.random.Generator, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """A pose drawn inside the limits; one in four on a face of the limits box that passes obstacles.
+
+    A cylindrical arm gets past a post by rising over it (q2 at its top) or by
+    drawing its arm in short of it (q3 at its bottom): narrow slabs of joint
+    space that uniform samples seldom hit, and that thin posts near the core
+    make the only way through.
+    """
+    q = rng.uniform(low, high)
+    face = rng.random()
+    if face < 0.125:
+        q[2] = low[2]
+    elif face < 0.25:
+        q[1] = high[1]
+    return q
 
 
 def _extend(arm: Arm, tree: _Tree, target: np.ndarray, obstacles: np.ndarray, proof: Proof, step: float,
