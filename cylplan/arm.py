@@ -113,10 +113,17 @@ class ArmGeometry:
         if math.sqrt(cx * cx + cy * cy) < self.r_inner - 1e-6:
             return False
         n = max(2, int(math.ceil(math.sqrt(dx * dx + dy * dy + dz * dz) / spacing)) + 1)
-        for j in range(n):
-            t = j / (n - 1)
-            if not self.in_workspace_one(a[0] + t * dx, a[1] + t * dy, a[2] + t * dz):
-                return False
+        # The same samples, coarse ones first: a segment that leaves W mostly does so over a stretch,
+        # which a sample every 64 finds long before a walk from one end would.
+        coarser = 0
+        for stride in (64, 8, 1):
+            for j in range(0, n, stride):
+                if coarser and j % coarser == 0:
+                    continue  # tested at the coarser stride
+                t = j / (n - 1)
+                if not self.in_workspace_one(a[0] + t * dx, a[1] + t * dy, a[2] + t * dz):
+                    return False
+            coarser = stride
         return True
 
 

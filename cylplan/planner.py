@@ -980,8 +980,8 @@ class _Run:
                   else not virtual_goal.segment_in_workspace(self.arm, p_h, target))
         if not leaves:
             return True
-        v_g = virtual_goal.find_virtual_goal(self.arm, self.obstacles, p_h, target, self.rng, self.params.margins,
-                                             paper=self.paper, t_step=self.params.vg_t_step,
+        v_g = virtual_goal.find_virtual_goal(self.arm, self.obstacles, p_h, target, _DeferredRng(self),
+                                             self.params.margins, paper=self.paper, t_step=self.params.vg_t_step,
                                              random_tries=self.params.vg_random_tries)
         if v_g is None:
             return False
@@ -1101,6 +1101,16 @@ class _Run:
             return
         row = self.trace.rows[-1]
         self.trace.rows[-1] = row[:8] + (row[8] + (event,),)
+
+
+class _DeferredRng:
+    """The run's generator, made only when the virtual-goal search draws from it (most searches never do)."""
+
+    def __init__(self, run: _Run):
+        self.run = run
+
+    def uniform(self, low: float, high: float) -> float:
+        return float(self.run.rng.uniform(low, high))
 
 
 _PARK_SLACK: Final = 60.0  # mm: how far beyond a query's reach an obstacle must be to be parked

@@ -24,6 +24,7 @@ m (eq. 27). What is printed, and what is done instead:
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numpy as np
 
@@ -77,14 +78,6 @@ def clears_core(arm: Arm, p_a, p_b) -> np.ndarray:
     return np.hypot(closest[..., 0], closest[..., 1]) >= arm.workspace_bounds().r_inner - 1e-6
 
 
-def samples_in_workspace(arm: Arm, p_a, p_b, count: int = 16) -> np.ndarray:
-    """Are ``count`` evenly spaced points of each segment a→b in W? Vectorised; a False is final, a True is not."""
-    p_a, p_b = np.broadcast_arrays(np.asarray(p_a, dtype=float), np.asarray(p_b, dtype=float))
-    t = np.linspace(0.0, 1.0, count)[:, None]
-    points = p_a[..., None, :] + t * (p_b - p_a)[..., None, :]
-    return arm.in_workspace(points).all(axis=-1)
-
-
 def is_proper_paper(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, v_g) -> bool:
     """Eq. (26) as printed: both lines pass the r_ib test and V_g is outside every obstacle."""
     outside = not obs.contains(obstacle_array, v_g).any() if len(obstacle_array) else True
@@ -135,7 +128,13 @@ def search_directions(arm: Arm, m, p_h, p_g, paper: bool) -> list[np.ndarray]:
     return [radial, perpendicular, -perpendicular, np.array([bisector[0], bisector[1], 0.0])]
 
 
-def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: np.random.Generator,
+class Draws(Protocol):
+    """What the search draws its new midpoints from: a numpy ``Generator``, or anything with its ``uniform``."""
+
+    def uniform(self, low: float, high: float) -> float: ...
+
+
+def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: Draws,
                       margins: tuple[float, float, float], paper: bool = False, t_step: float = 0.02,
                       random_tries: int = 40) -> np.ndarray | None:
     """Search for V_g (eq. 24–27): walk m→B in t_m steps; failing that, move m at random.
@@ -161,16 +160,12 @@ def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: np.ra
                 if is_proper_paper(arm, obstacle_array, p_h, p_g, v_g):
                     return v_g
             continue
-        # Corrected eq. (26) on all of them at once: in W, neither line through the core or out of W at a
-        # sample, the arm clear; then, for the survivors in order, the exact line-in-W test that decides.
-        # Cheapest first; each filter keeps the order, so the first survivor is the first proper V_g.
-        survivors = candidates[arm.in_workspace(candidates) & clears_core(arm, p_h, candidates)
-                               & clears_core(arm, candidates, p_g)]
-        if len(survivors):  # a sampled point outside W already refuses a line: most go here, at once
-            survivors = survivors[samples_in_workspace(arm, p_h, survivors) & samples_in_workspace(arm, survivors, p_g)]
-        if len(survivors) and len(obstacle_array):
-            survivors = survivors[~body_hits(arm, arm.ik(survivors, check=False), obstacle_array, *margins).any(axis=-1)]
-        for v_g in survivors:
+        # Corrected eq. (26) on all of them at once: in W, the arm clear, neither line through the core;
+        # then, for the survivors in order, the exact line-in-W test that decides.
+        keep = arm.in_workspace(candidates) & clears_core(arm, p_h, candidates) & clears_core(arm, candidates, p_g)
+        if len(obstacle_array):
+            keep &= ~body_hits(arm, arm.ik(candidates, check=False), obstacle_array, *margins).any(axis=-1)
+        for v_g in candidates[keep]:
             if segment_in_workspace(arm, p_h, v_g) and segment_in_workspace(arm, v_g, p_g):
                 return v_g
     return None

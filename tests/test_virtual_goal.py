@@ -74,17 +74,3 @@ def test_vectorised_core_test_is_a_necessary_condition(rng):
     assert not np.any(exact & ~fast)  # whatever the exact test passes, the fast one passes
     assert (~fast).sum() > 20  # and it does reject core crossings
 
-
-def test_sampled_line_test_only_refuses_lines_the_exact_test_refuses():
-    arm = cylplan.Arm()
-    rng = np.random.default_rng(4)
-    b = arm.workspace_bounds()
-    a = rng.uniform([-b.r_outer, -b.r_outer, b.z_min - 50], [b.r_outer, b.r_outer, b.z_max + 50], size=(400, 3))
-    c = rng.uniform([-b.r_outer, -b.r_outer, b.z_min - 50], [b.r_outer, b.r_outer, b.z_max + 50], size=(400, 3))
-    sampled = vg.samples_in_workspace(arm, a, c)
-    exact = np.array([vg.segment_in_workspace(arm, p, q) for p, q in zip(a, c)])
-    assert not (exact & ~sampled).any()  # never refuses a line that is in W
-    assert (~sampled).sum() > 100  # it refuses many at once
-    # Only a first test: a chord that grazes the core between two samples passes it, not the exact test.
-    a, c = np.array([-123.0, -300.0, 300.0]), np.array([-123.0, 300.0, 300.0])
-    assert vg.samples_in_workspace(arm, a, c) and not vg.segment_in_workspace(arm, a, c)
