@@ -39,12 +39,16 @@ report.success_figure(shown.results)
 #   hatched bars): its repel vector cannot steer (errata item 7), so it only succeeds when the
 #   straight line is already free.
 # - **field-no-escape**: the corrected field is safe, but stalls in local minima.
-# - **corrected**: the same field with escape waypoints; never unsafe.
+# - **corrected**: cylplan's planner: the same field with escape waypoints, then, where the
+#   field still reaches a dead end, a joint-space RRT-Connect bridge, and a shortcut pass over
+#   every reached path (notebook 07). Never unsafe.
 # - **khatib**: the classic gradient of attractive plus repulsive potentials, tuned by a grid
 #   search on separate scenes (`docs/bench/khatib-tuning.md`): it stalls wherever the
 #   potentials balance, the textbook weakness of potential fields.
-# - **rrt-connect**: probabilistically complete: given time it finds a way, but it is slower
-#   and its paths need simplification.
+# - **rrt-connect**: OMPL's sampling planner, probabilistically complete: given time it finds a
+#   way, but it is slower and its paths need simplification. *default* checks motions at
+#   OMPL's default resolution (1 % of the space), *strict* at one fine enough that `verify`
+#   finds no collision; compare their smallest clearances in `docs/bench/report.md`.
 
 # %% [markdown]
 # ## How long does a plan take?
@@ -62,8 +66,8 @@ report.time_figure(shown.results)
 report.length_figure(shown.results)
 
 # %% [markdown]
-# ## The targets
-# Each target of the benchmark, and whether this run meets it.
+# ## The targets the planner is held to
+# What cylplan's planner must achieve against the others, and whether this run meets it.
 
 # %%
 Markdown(report.targets_table(shown.checks["targets"]))
@@ -81,10 +85,13 @@ atlas_figure(shown.atlas)
 
 # %% [markdown]
 # ## Choosing a planner
-# - For an interactive tool on this arm, the corrected planner: milliseconds per plan, and
-#   every path verified.
-# - For hard, cluttered scenes where any path will do, a sampling planner such as RRT-Connect
-#   is complete but slower; check its paths at a fine resolution.
+# - For an interactive tool on this arm, the corrected planner: a millisecond or two per plan
+#   where the field finds the way, and a sampling bridge only where it does not. Its paths are
+#   short because the shortcut pass straightens them.
+# - The field alone (the paper's method, corrected) is the one to study: fast and smooth, but
+#   it stalls in local minima, and the atlas shows where.
+# - A sampling planner such as RRT-Connect is complete but slower, and only as safe as its
+#   motion-check resolution: check its paths at a fine one.
 # - Never trust a planner's own "reached": verify the path, as every number here does.
 #
 # To run the quick set yourself (about a minute on two cores), run the cell below; from a
