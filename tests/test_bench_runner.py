@@ -111,7 +111,8 @@ def test_a_dask_cluster_runs_the_sweep():
     sets = scenes.scene_sets(scenes.SetSizes(easy=1, hard=1, dense=0, thin_posts=0, arm_long_way=0,
                                              arm_compact=0, low_goals=0, examples=False))
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
-                                  processes=False) as cluster, distributed.Client(cluster) as client:
+                                  processes=True) as cluster, distributed.Client(cluster) as client:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")  # loopback only
         done = runner.sweep(runner.jobs_for(sets, ("corrected",)), planners.Settings(),
                             executor=client.get_executor(), progress=False)
     assert [o.reached for o in done] == [True, True]
