@@ -140,7 +140,7 @@ class PlannerParams:
     max_steps: int = 5000          #: steps before STEP_LIMIT
     stall_window: int = 40         #: steps without getting closer to the target that count as a stall
     escape: bool = True            #: escape local minima through waypoints (corrected mode)
-    max_escapes: int = 40          #: escape waypoints before LOCAL_MINIMUM
+    max_escapes: int = 8           #: escape waypoints before the bridge (or LOCAL_MINIMUM without one)
     sweep_spacing: float = 2.0     #: mm, largest body motion between two samples of a motion check
     sweep_margin: float = 1.5      #: mm, clearance demanded at those samples (> sweep_spacing/2)
     vg_t_step: float = 0.02        #: step of t_m along m→B (eq. 25)
