@@ -40,6 +40,9 @@ import urllib.request
 import psutil
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from tests.browser import end_process  # noqa: E402
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("0[0-9]-*.ipynb"))  # the series 00-09
 MIB = 1024 * 1024
 LATENCY_BUDGET = 0.25  # seconds: a p95 replan above this no longer feels like dragging
@@ -180,12 +183,7 @@ def server_memory(workdir: pathlib.Path) -> dict:
         time.sleep(2.0)
         rss, pss = memory(process.pid)
     finally:
-        process.terminate()
-        try:
-            process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        end_process(process)
     print(f"  JupyterLab server at rest: RSS {rss:.0f} MiB, PSS {pss:.0f} MiB", flush=True)
     return {"rss_mib": rss, "pss_mib": pss}
 

@@ -29,8 +29,8 @@ from typing import Protocol
 import numpy as np
 
 from . import obstacles as obs
-from .arm import Arm
-from .collision import body_hits
+from .arm import Arm, ArmGeometry
+from .collision import Row, Vec3, body_hits, body_hits_one, body_one
 
 
 def midpoint(p_h, p_g) -> np.ndarray:
@@ -160,12 +160,54 @@ def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: Draws
                 if is_proper_paper(arm, obstacle_array, p_h, p_g, v_g):
                     return v_g
             continue
-        # Corrected eq. (26) on all of them at once: in W, the arm clear, neither line through the core;
-        # then, for the survivors in order, the exact line-in-W test that decides.
-        keep = arm.in_workspace(candidates) & clears_core(arm, p_h, candidates) & clears_core(arm, candidates, p_g)
-        if len(obstacle_array):
-            keep &= ~body_hits(arm, arm.ik(candidates, check=False), obstacle_array, *margins).any(axis=-1)
-        for v_g in candidates[keep]:
-            if segment_in_workspace(arm, p_h, v_g) and segment_in_workspace(arm, v_g, p_g):
-                return v_g
+        found = first_proper(arm.geometry, [_row(r) for r in obstacle_array.tolist()], _vec(p_h), _vec(p_g),
+                             candidates.tolist(), margins)
+        if found is not None:
+            return np.array(found)
     return None
+
+
+def first_proper(g: ArmGeometry, rows: list[Row], p_h: Vec3, p_g: Vec3, candidates: list[list[float]],
+                 margins: tuple[float, float, float]) -> Vec3 | None:
+    """The first candidate that is a proper V_g by corrected eq. (26), in order, or None.
+
+    One candidate at a time, cheapest test first, so the search stops at the
+    first proper one: in W, neither line P_h→V_g nor V_g→P_g through the core,
+    the arm body at V_g clear by the margins, both lines in W (``is_proper``).
+    """
+    f, f_z, f_ee = margins
+    for c in candidates:
+        v: Vec3 = (c[0], c[1], c[2])
+        if not g.in_workspace_one(v[0], v[1], v[2]):
+            continue
+        if not (_clears_core_one(g.r_inner, p_h, v) and _clears_core_one(g.r_inner, v, p_g)):
+            continue
+        q = g.ik_one(v[0], v[1], v[2])
+        body = body_one(g, q[0], q[1], q[2])
+        hit = False
+        for row in rows:
+            if body_hits_one(body, row, f, f_z, f_ee):
+                hit = True
+                break
+        if hit:
+            continue
+        if g.segment_in_workspace(p_h, v, 2.0) and g.segment_in_workspace(v, p_g, 2.0):
+            return v
+    return None
+
+
+def _clears_core_one(r_inner: float, a: Vec3, b: Vec3) -> bool:
+    """``clears_core`` for one top-view segment a→b."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length_sq = dx * dx + dy * dy
+    t = 0.0 if length_sq <= 0.0 else min(max(-(a[0] * dx + a[1] * dy) / length_sq, 0.0), 1.0)
+    cx, cy = a[0] + t * dx, a[1] + t * dy
+    return math.sqrt(cx * cx + cy * cy) >= r_inner - 1e-6
+
+
+def _vec(p) -> Vec3:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def _row(r) -> Row:
+    return (float(r[0]), float(r[1]), float(r[2]), float(r[3]))

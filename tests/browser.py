@@ -30,8 +30,13 @@ def require_chromium() -> None:
         import playwright.sync_api  # noqa: F401
     except ImportError:
         missing.append("playwright (pip install playwright)")
+    skip_unless_ci("browser tests", missing)
+
+
+def skip_unless_ci(what: str, missing: list[str]) -> None:
+    """Skip, naming what is ``missing``; under CI (which must install everything) fail instead."""
     if missing:
-        message = "browser tests need " + " and ".join(missing)
+        message = f"{what} need " + " and ".join(missing)
         if os.environ.get("CI"):
             pytest.fail(message + "; CI must install them")
         pytest.skip(message)
@@ -111,12 +116,18 @@ def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
             raise RuntimeError("jupyter lab did not start in 60 s")
         yield url, token
     finally:
-        process.terminate()
-        try:
-            process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            process.kill()
+        end_process(process)
         log.close()
+
+
+def end_process(process: subprocess.Popen, timeout: float = 20.0) -> None:
+    """Ask a process to end, wait ``timeout`` seconds, then kill it; returns once it is gone."""
+    process.terminate()
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
 
 
 def copy_without_outputs(source: pathlib.Path, target_dir: pathlib.Path) -> str:

@@ -29,7 +29,7 @@ import urllib.request
 import psutil
 import pytest
 
-from .browser import copy_without_outputs, free_port
+from .browser import copy_without_outputs, free_port, skip_unless_ci
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PROXY = ROOT / ".hub-node" / "node_modules" / ".bin" / "configurable-http-proxy"
@@ -78,11 +78,7 @@ def require_hub() -> None:
         missing.append("jupyterhub (requirements.txt)")
     if not PROXY.exists():
         missing.append("configurable-http-proxy (`make .hub-node/.configurable-http-proxy-5.3.0`, needs npm)")
-    if missing:
-        message = "the Hub tests need " + " and ".join(missing)
-        if os.environ.get("CI"):
-            pytest.fail(message + "; CI must install them")
-        pytest.skip(message)
+    skip_unless_ci("the Hub tests", missing)
 
 
 class Hub:

@@ -74,3 +74,20 @@ def test_vectorised_core_test_is_a_necessary_condition(rng):
     assert not np.any(exact & ~fast)  # whatever the exact test passes, the fast one passes
     assert (~fast).sum() > 20  # and it does reject core crossings
 
+
+
+def test_first_proper_is_the_first_candidate_is_proper_accepts():
+    scene = cylplan.Scene.example("paper-virtual-goal")
+    rows = scene.obstacle_array
+    rng = np.random.default_rng(9)
+    b = ARM.workspace_bounds()
+    skipped = 0
+    for _ in range(30):
+        candidates = rng.uniform([-b.r_outer, -b.r_outer, b.z_min], [b.r_outer, b.r_outer, b.z_max], size=(40, 3))
+        proper = [vg.is_proper(ARM, rows, scene.start, scene.goal, c, MARGINS) for c in candidates]
+        found = vg.first_proper(ARM.geometry, [tuple(r) for r in rows.tolist()], tuple(scene.start),
+                                tuple(scene.goal), candidates.tolist(), MARGINS)
+        expected = next((tuple(c) for c, ok in zip(candidates, proper) if ok), None)
+        assert found == expected
+        skipped += proper.index(True) if True in proper else len(proper)
+    assert skipped > 30  # improper candidates came first, often: the order is tested, not only the first

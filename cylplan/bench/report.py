@@ -204,14 +204,20 @@ def _grouped(results: list[dict]):
     return sets, names, by
 
 
-def success_figure(results: list[dict]) -> Figure:
-    """Share of scenes reached, per set, one bar per planner; unsafe paths marked in red."""
+def _bar_frame(results: list[dict]):
+    """A figure, its axes, the sets, planners and results, the bar width, and each planner's bar positions."""
     sets, names, by = _grouped(results)
     fig = Figure(figsize=(11, 4.2))
     ax = fig.add_subplot()
     width = 0.8 / max(1, len(names))
-    for k, name in enumerate(names):
-        x = np.arange(len(sets)) + (k - (len(names) - 1) / 2) * width
+    positions = [np.arange(len(sets)) + (k - (len(names) - 1) / 2) * width for k in range(len(names))]
+    return fig, ax, sets, names, by, width, positions
+
+
+def success_figure(results: list[dict]) -> Figure:
+    """Share of scenes reached, per set, one bar per planner; unsafe paths marked in red."""
+    fig, ax, sets, names, by, width, positions = _bar_frame(results)
+    for k, (name, x) in enumerate(zip(names, positions)):
         rate = [100 * by[(name, s)]["reached"] / by[(name, s)]["scenes"] if (name, s) in by else 0 for s in sets]
         unsafe = [100 * by[(name, s)]["verify_failures"] / by[(name, s)]["scenes"] if (name, s) in by else 0
                   for s in sets]
@@ -229,43 +235,34 @@ def success_figure(results: list[dict]) -> Figure:
 
 def time_figure(results: list[dict]) -> Figure:
     """Median (bar) and 95th percentile (tick) plan time per set and planner, log scale."""
-    sets, names, by = _grouped(results)
-    fig = Figure(figsize=(11, 4.2))
-    ax = fig.add_subplot()
-    width = 0.8 / max(1, len(names))
-    for k, name in enumerate(names):
-        x = np.arange(len(sets)) + (k - (len(names) - 1) / 2) * width
-        median = [by[(name, s)]["time_median_ms"] or np.nan if (name, s) in by else np.nan for s in sets]
-        p95 = [by[(name, s)]["time_p95_ms"] or np.nan if (name, s) in by else np.nan for s in sets]
-        ax.bar(x, median, width, label=name, color=COLOURS.get(name))
-        ax.scatter(x, p95, marker="_", s=120, color="black", zorder=3, label="95th percentile" if k == 0 else None)
+    fig, ax = _median_and_p95_bars(results, "time_median_ms", "time_p95_ms", bottom=0.0)
     ax.set_yscale("log")
-    ax.set_xticks(np.arange(len(sets)), sets, fontsize=8)
     ax.set_ylabel("plan time, ms (log)")
     ax.set_title("Plan time per scene set: median (bar), 95th percentile (tick)")
-    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     ax.grid(axis="y", alpha=0.3, which="both")
     return fig
 
 
 def length_figure(results: list[dict]) -> Figure:
     """Median and 95th percentile path length over straight line, over reached plans."""
-    sets, names, by = _grouped(results)
-    fig = Figure(figsize=(11, 4.2))
-    ax = fig.add_subplot()
-    width = 0.8 / max(1, len(names))
-    for k, name in enumerate(names):
-        x = np.arange(len(sets)) + (k - (len(names) - 1) / 2) * width
-        median = [by[(name, s)]["length_ratio_median"] or np.nan if (name, s) in by else np.nan for s in sets]
-        p95 = [by[(name, s)]["length_ratio_p95"] or np.nan if (name, s) in by else np.nan for s in sets]
-        ax.bar(x, np.array(median) - 1, width, bottom=1, label=name, color=COLOURS.get(name))
-        ax.scatter(x, p95, marker="_", s=120, color="black", zorder=3, label="95th percentile" if k == 0 else None)
-    ax.set_xticks(np.arange(len(sets)), sets, fontsize=8)
+    fig, ax = _median_and_p95_bars(results, "length_ratio_median", "length_ratio_p95", bottom=1.0)
     ax.set_ylabel("path length / straight line")
     ax.set_title("Path length over the straight line (reached plans): median (bar), 95th percentile (tick)")
-    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     ax.grid(axis="y", alpha=0.3)
     return fig
+
+
+def _median_and_p95_bars(results: list[dict], median_key: str, p95_key: str, bottom: float):
+    """A bar per planner and set from ``bottom`` to the median, and a tick at the 95th percentile."""
+    fig, ax, sets, names, by, width, positions = _bar_frame(results)
+    for k, (name, x) in enumerate(zip(names, positions)):
+        median = [by[(name, s)][median_key] or np.nan if (name, s) in by else np.nan for s in sets]
+        p95 = [by[(name, s)][p95_key] or np.nan if (name, s) in by else np.nan for s in sets]
+        ax.bar(x, np.array(median, dtype=float) - bottom, width, bottom=bottom, label=name, color=COLOURS.get(name))
+        ax.scatter(x, p95, marker="_", s=120, color="black", zorder=3, label="95th percentile" if k == 0 else None)
+    ax.set_xticks(np.arange(len(sets)), sets, fontsize=8)
+    ax.legend(ncol=4, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
+    return fig, ax
 
 
 def tuning_markdown(rows: list[dict]) -> str:
