@@ -44,7 +44,7 @@ test-fast: $(STAMP)
 	$(PY) -m pytest -m "not slow" tests
 
 ## Benchmarks: ratios against baselines measured in the same run; then the planner benchmark of issue #13
-## (cylplan.bench, about 30 min on 2 cores) into docs/bench/, the committed report.
+## (cylplan.bench, about 8 min on 2 cores) into docs/bench/, the committed report.
 bench: $(STAMP)
 	-$(PY) -m pip install --quiet roboticstoolbox-python
 	$(PY) -m pip install --quiet -r requirements-bench.txt
