@@ -251,13 +251,14 @@ def test_a_plan_resampled_for_the_rate_passes_the_check_and_keeps_its_path():
     from cylplan.hardware import resample
 
     scene = cylplan.Scene.example("paper-six-obstacles")
-    result = cylplan.plan(scene)
+    field = cylplan.plan(scene, params=cylplan.PlannerParams(shortcut=False))
     speed = np.array([np.pi, 600, 600, np.pi])
-    with pytest.raises(cylplan.HardwareError, match="q2 would move"):  # the q2 lifts are single jumps
-        check_stream(result.joints, ARM.limits, speed, 50.0)
-    q = resample(result.joints, speed, 50.0)
-    assert check_stream(q, ARM.limits, speed, 50.0).shape == q.shape
-    assert cylplan.verify(cylplan.Plan(result.status, ARM.fk(q), q), scene).ok
+    with pytest.raises(cylplan.HardwareError, match="q2 would move"):  # the field's q2 lifts are single jumps
+        check_stream(field.joints, ARM.limits, speed, 50.0)
+    for result in (field, cylplan.plan(scene)):
+        q = resample(result.joints, speed, 50.0)
+        assert check_stream(q, ARM.limits, speed, 50.0).shape == q.shape
+        assert cylplan.verify(cylplan.Plan(result.status, ARM.fk(q), q), scene).ok
 
 
 def test_connect_to_nothing_is_a_typed_error():
