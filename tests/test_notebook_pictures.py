@@ -67,5 +67,6 @@ def test_each_notebook_shows_a_picture(executed, name):
             view = data.get("application/vnd.jupyter.widget-view+json")
             views += bool(view) and view["model_id"] in viewers
     assert images + views >= 1, f"{name} shows no picture"
-    # The walk through the method shows it in 3-D; 06 (joint solve) and 08 (real mode) plot joint values.
-    assert views >= 1 or name.startswith(("06", "08")), f"{name} shows no 3-D view"
+    # The walk through the method shows it in 3-D; 06 (joint solve) and 08 (real mode) plot joint values,
+    # 10 (benchmarks) plots the results and the atlas.
+    assert views >= 1 or name.startswith(("06", "08", "10")), f"{name} shows no 3-D view"
