@@ -612,11 +612,29 @@ class _Run:
                 self._event(f"field ended {status.value}: joint-space bridge of {poses} poses to the goal")
                 message = f"goal reached through a joint-space bridge after the field ended {status.value} ({message})"
                 status = Status.REACHED
+            else:
+                message += self._goal_out_of_reach()
         if status is Status.REACHED and p.shortcut:
             made = self._shortcut()
             if made:
                 self._event(f"shortcut pass: {made} straight line(s)")
         return status, message
+
+    def _goal_out_of_reach(self) -> str:
+        """Why no proven motion can end at the goal, when that is why ("" otherwise).
+
+        The scene admits a goal that merely clears the obstacles; the motion
+        proof demands ``sweep_margin`` at every pose of a motion, its last included.
+        """
+        g, margin = self.geometry, self.sweep_margin
+        goal = self.scene.goal
+        q = g.ik_one(float(goal[0]), float(goal[1]), float(goal[2]))
+        body = collision.body_one(g, q[0], q[1], q[2])
+        for i, row in enumerate(self.rows):
+            if collision.body_hits_one(body, row, margin, margin, margin):
+                return (f"; the arm at the goal is within sweep_margin = {margin:g} mm of obstacle {i}, "
+                        f"so no proven motion can end there: move the goal away from it")
+        return ""
 
     def _bridge(self) -> int:
         """Join the field's path to the goal by RRT-Connect in joint space; the poses added (0: none found).

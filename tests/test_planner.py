@@ -303,3 +303,13 @@ def test_shortcut_must_be_a_bool():
         PlannerParams(shortcut=1)
     with pytest.raises(cylplan.ParameterError, match="bridge_iterations"):
         PlannerParams(bridge_iterations=2.5)
+
+
+def test_a_goal_too_close_for_any_proven_motion_says_so():
+    # Valid for the scene (clear of the obstacle), but within sweep_margin of it: no motion can be proven to end there.
+    scene = cylplan.Scene.example("trap-near-core")
+    far = scene.replace(goal=(-271.84785909387233, -382.5496880699899, 474.0))
+    result = cylplan.plan(far, params=PlannerParams(bridge_iterations=200))
+    assert result.status is not Status.REACHED
+    assert "within sweep_margin = 1.5 mm of obstacle" in result.message and "move the goal" in result.message
+    assert "sweep_margin" not in cylplan.plan(scene).message
