@@ -372,3 +372,17 @@ def test_a_replan_that_raises_leaves_the_editor_working():
     before = editor.replans
     editor.goal["y"].value = editor.goal["y"].value + 5.0
     assert editor.settle(10) and editor.replans == before + 1 and "reached" in editor.readout.value
+
+
+def test_step_explorer_draws_the_field_s_steps_where_the_path_is_not_theirs():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    shortened = cylplan.plan(scene)
+    explorer = W.StepExplorer(scene, shortened)
+    field_label = ms.LEGEND["field_path"]
+    assert "/cylplan/field_path" in scene_paths(explorer.viewer)
+    assert field_label in [row[0] for row in explorer.viewer.legend]
+    explorer.step.value = 5  # scrubbing keeps the row
+    assert field_label in [row[0] for row in explorer.viewer.legend]
+    plain = W.StepExplorer(scene, cylplan.plan(scene, params=cylplan.PlannerParams(shortcut=False)))
+    assert "/cylplan/field_path" not in scene_paths(plain.viewer)
+    assert field_label not in [row[0] for row in plain.viewer.legend]

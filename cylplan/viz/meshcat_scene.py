@@ -26,13 +26,14 @@ COLOURS = {
     "column": 0x7f7f7f, "carriage": 0x1f77b4, "arm": 0xff7f0e, "drop": 0xbcbd22, "gripper": 0x2f2f2f,
     "obstacle": 0xd62728, "start": 0x2ca02c, "goal": 0x1f3fff, "virtual_goal": 0x9467bd, "path": 0x111111,
     "workspace": 0x8c8c8c, "attract": 0x2ca02c, "repel": 0xc51b8a, "resultant": 0x111111, "step": 0x17becf,
-    "floor": 0xe4e4e4, "floor_grid": 0xb4b4b4, "contact": 0xff00ff, "exact": 0x00a0a0,
+    "floor": 0xe4e4e4, "floor_grid": 0xb4b4b4, "contact": 0xff00ff, "exact": 0x00a0a0, "field_path": 0xa6a6a6,
 }
 #: What each colour means, for the legends (CSS colours).
 LEGEND = {
     "obstacle": "obstacle", "start": "start", "goal": "goal", "virtual_goal": "virtual goal V_g",
     "path": "path", "attract": "attract P_h→P_g", "repel": "repel", "resultant": "resultant R",
     "step": "step direction", "workspace": "workspace W",
+    "field_path": "the field's own steps",
 }
 MARKER_RADIUS = 18.0   # mm: start, goal and virtual goal spheres
 PATH_RADIUS = 4.0      # mm: the path is a tube (WebGL lines are one pixel wide whatever their width)

@@ -128,6 +128,12 @@ class Viewer(anywidget.AnyWidget):
         self._virtual_goals_drawn = len(plan.virtual_goals)
         self.apply(commands + ms.path_commands(plan.points))
 
+    def add_path(self, points, key: str) -> None:
+        """Draw another path beside the plan's, in colour ``key`` of ``meshcat_scene.COLOURS``, with its legend row."""
+        self.apply(ms.path_commands(points, name=key, colour=ms.COLOURS[key]))
+        self._legend_scene = self._legend_scene + ms.legend(key)
+        self.legend = self._legend_scene + self._legend_vectors
+
     def show_pipelines(self, scene, corrected, paper, first_collision: int | None) -> None:
         """The corrected path (dark) and the paper pipeline's path (magenta) in one view.
 

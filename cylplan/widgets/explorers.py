@@ -182,6 +182,11 @@ class VectorExplorer(widgets.VBox):
         return turn_deg(self.records[mode])
 
 
+def _path_is_not_the_fields(result) -> bool:
+    """Did the shortcut pass or the bridge change the path after the field's steps?"""
+    return len(result.trace) > 0 and (result.bridge_poses > 0 or any("shortcut pass" in e for _, e in result.events))
+
+
 class StepExplorer(widgets.VBox):
     """Scrub through a plan's trace: the arm, the vectors and the events of each step (§6).
 
@@ -199,6 +204,8 @@ class StepExplorer(widgets.VBox):
         self.show_vectors = vector_toggle()
         self.unit = slider("mm per unit", 150.0, 120, 400, 10.0, fmt=".0f")
         self.viewer = Viewer(scene, result, height=height)
+        if _path_is_not_the_fields(result):  # the arm scrubs the field's steps: draw them too
+            self.viewer.add_path([r.point for r in result.trace] + [result.points[-1]], "field_path")
         self.readout = readout()
         self._rows = {r.index: k for k, r in enumerate(result.trace)} if len(result.trace) else {}
         self.step.observe(self._changed, "value")

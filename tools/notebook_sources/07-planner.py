@@ -49,8 +49,9 @@ print("with max_steps = 20:", short.status.value, "-", short.message)
 
 # %% [markdown]
 # ## Step by step
-# Drag the step slider or press play: the arm, the attract (green), repel (red) and resultant
-# (black) vectors, and the step's events.
+# Drag the step slider or press play: the arm, the attract (green), repel (magenta) and
+# resultant (black) vectors, and the step's events. The arm walks the field's own steps (the
+# grey tube); the dark tube is the path the plan returns, after the shortcut pass (below).
 
 # %%
 StepExplorer(scene, result)
