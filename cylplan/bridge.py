@@ -16,8 +16,11 @@ unit of every coordinate moves the end effector at most about one millimetre.
 Every pose added to a tree keeps the planner's margins (corrected eq. 18–20,
 ``collision.body_hits``) and every motion passes the planner's motion proof
 (``collision.first_motion_hit`` at ``sweep_margin``, samples ``sweep_spacing``
-apart): a bridge is held to exactly the standard of a field step. The random
-samples come from the run's seeded generator, so a seed gives one bridge.
+apart), so every motion is strictly clear. ``densify`` lays the returned path's
+poses along the same motions again; where a tree edge came from a partial
+extension, its middle poses were proven by the sweep, not at the full margins.
+The random samples come from the run's seeded generator, so a seed gives one
+bridge.
 """
 
 from __future__ import annotations
