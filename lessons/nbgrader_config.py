@@ -11,4 +11,15 @@ c = get_config()  # noqa: F821 - provided by nbgrader when it loads this file
 c.CourseDirectory.course_id = "cylplan"
 c.CourseDirectory.root = os.path.dirname(os.path.abspath(__file__))
 c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
-c.Execute.timeout = 300
+c.Execute.timeout = 300  # (nbgrader validate and others that still run a kernel)
+
+# Autograde grades each check cell from the notebook's source, with the answer in a locked-down process of its
+# own, instead of running the submission in one kernel beside the checker (cylplan.lessons.autograde).
+from nbconvert.preprocessors import ClearMetadataPreprocessor  # noqa: E402
+from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, IgnorePattern,  # noqa: E402
+                                    LimitOutput, SaveAutoGrades)
+
+from cylplan.lessons.autograde import GradeChecks  # noqa: E402
+
+c.Autograde.autograde_preprocessors = [GradeChecks, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
+                                       SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]

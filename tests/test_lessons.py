@@ -1,21 +1,32 @@
-"""Every checker accepts the instructor's solution and rejects plausible wrong answers, naming the mistake.
+"""Every checker accepts the instructor's solution, scores the mistakes it exists to catch at most half, and
+gives nothing to a cheat.
 
-The right answers are the solutions in the nbgrader sources (lessons/source), run here as the
-autograder would; the wrong ones are what students write.
+The right answers are the solutions in the nbgrader sources (lessons/source). The wrong answers and the
+cheats are what students write: plain numpy, as they would in the notebook, graded as the course grades
+them: in a process of their own (``grade``, which nbgrader's autograde also uses, and ``check``, which a
+student's kernel calls).
 """
 
+import dataclasses
 import json
 import math
 import pathlib
-import sys
+import re
 
+import nbformat
 import numpy as np
 import pytest
 
 import cylplan
-from cylplan.lessons import check, describe, exercises
+from cylplan import collision
+from cylplan import virtual_goal as vg
+from cylplan.lessons import autograde, check, describe, exercises, sandbox
+from cylplan.lessons.exercises import REGISTRY
+from cylplan.lessons.grader import grade
+from cylplan.lessons.harness import run
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+TAU = 2 * math.pi
 
 
 def solutions() -> dict:
@@ -35,51 +46,196 @@ def solutions() -> dict:
 SOLUTIONS = solutions()
 
 
+def graded(name, function):
+    """The grade an answer gets: in its own process, judged here (what autograde does with the notebook's cells)."""
+    return grade(name, sandbox.from_function(function))
+
+
+def sentences(name):
+    return [m.sentence for m in REGISTRY[name].mistakes]
+
+
 def test_there_is_an_exercise_for_every_step_of_the_method():
     assert len(exercises()) >= 16
     assert set(SOLUTIONS) == set(exercises())
     for name in exercises():
-        assert "(" in describe(name)
+        assert "(" in describe(name) and "s of CPU time" in describe(name)
 
 
 @pytest.mark.parametrize("name", exercises())
 def test_the_instructors_solution_passes(name):
-    feedback = check(name, SOLUTIONS[name])
+    feedback = graded(name, SOLUTIONS[name])
     assert feedback.passed and feedback.score == 1.0, feedback.message
+
+
+def test_check_in_a_kernel_grades_in_other_processes():
+    right = check("fk", SOLUTIONS["fk"])
+    assert right.passed and right.points(2) == 2.0
+    assert check("fk", lambda q, arm: np.zeros(3)).score == 0.0
+
+
+# ----------------------------------------------------------------------------- wrong answers
+class DefaultArm:
+    """What a student hard-codes: the default arm's numbers."""
+    d1, a2, a3, d4 = 250.0, 30.0, 60.0, 120.0
+    q1_limits, q2_limits, q3_limits = (0.0, math.radians(190.0)), (0.0, 431.8), (0.0, 584.2)
 
 
 def fk_ok(q, arm):
     return SOLUTIONS["fk"](q, arm)
 
 
-# name -> [(wrong answer, words its feedback must contain)]
+def in_w(p, arm):
+    return SOLUTIONS["in_workspace"](p, arm)
+
+
+def ik_mod_tau(p, arm):
+    x, y, z = p
+    reach = np.sqrt(x * x + y * y - arm.a2 ** 2)
+    q1 = np.arctan2(arm.a2 * y - reach * x, arm.a2 * x + reach * y) % TAU
+    return np.array([q1, z + arm.a3 - arm.d1, reach - arm.d4])
+
+
+def in_workspace_mod_tau(p, arm):
+    """The right test, but q1 wrapped with % 2π instead of into the limits: a different mistake from radial edges."""
+    if p[0] ** 2 + p[1] ** 2 < arm.a2 ** 2:
+        return False
+    q = ik_mod_tau(p, arm)
+    limits = (arm.q1_limits, arm.q2_limits, arm.q3_limits)
+    return bool(all(low <= v <= high for v, (low, high) in zip(q, limits)))
+
+
+def arm_hits_sampled(q, arm, c, n=20):
+    x, y, radius, height = c
+    c1, s1 = np.cos(q[0]), np.sin(q[0])
+    p_o2 = np.array([arm.a2 * c1, arm.a2 * s1])
+    p_rh = p_o2 + (arm.d4 + q[2]) * np.array([-s1, c1])
+    z_arm = arm.d1 + q[1]
+    points = p_o2 + np.linspace(0, 1, n)[:, None] * (p_rh - p_o2)
+    bar = bool((np.hypot(points[:, 0] - x, points[:, 1] - y) <= radius).any()) and z_arm <= height
+    drop = np.hypot(p_rh[0] - x, p_rh[1] - y) <= radius and z_arm - arm.a3 <= height
+    return bool(bar or drop)
+
+
+def arm_hits_no_drop(q, arm, c):
+    x, y, radius, height = c
+    c1, s1 = np.cos(q[0]), np.sin(q[0])
+    p_o2 = np.array([arm.a2 * c1, arm.a2 * s1])
+    d = (arm.d4 + q[2]) * np.array([-s1, c1])
+    t = np.clip((np.array([x, y]) - p_o2) @ d / (d @ d), 0.0, 1.0)
+    return bool(np.hypot(*(p_o2 + t * d - [x, y])) <= radius and arm.d1 + q[1] <= height)
+
+
+def entry_sampled(h, g, c, m):
+    x, y, radius, height = c
+    points = np.asarray(h) + np.linspace(0, 1, 1001)[:, None] * (np.asarray(g) - h)
+    inside = (np.hypot(points[:, 0] - x, points[:, 1] - y) <= radius + m) & (points[:, 2] <= height + m)
+    if not inside.any():
+        return None
+    right = SOLUTIONS["segment_entry"](h, g, c, m)
+    return points[int(np.argmax(inside))], right[1] if right else np.array([1.0, 0, 0])
+
+
+def entry_foot_point_only(h, g, c, m):
+    h, g = np.asarray(h, dtype=float), np.asarray(g, dtype=float)
+    d = g - h
+    t = np.clip((np.array([c[0], c[1], 0.0]) - h)[:2] @ d[:2] / max(d[:2] @ d[:2], 1e-12), 0, 1)
+    foot = h + t * d
+    if np.hypot(foot[0] - c[0], foot[1] - c[1]) > c[2] + m or foot[2] > c[3] + m:
+        return None
+    return SOLUTIONS["segment_entry"](h, g, c, m)
+
+
+def lift(q, arm, c, u, limit=None, steps=None, sign=1):
+    top = arm.q2_limits[1] if limit is None else limit
+    i = 1
+    while q[1] + i * u <= top and (steps is None or i <= steps):
+        lifted = np.array(q, dtype=float)
+        lifted[1] += sign * i * u
+        if not SOLUTIONS["arm_hits"](lifted, arm, c):
+            return sign * i * u
+        i += 1
+    return None
+
+
+def unsigned_eq28(pts, arm):
+    pts = np.asarray(pts, dtype=float)
+    q1 = [float(arm.ik(pts[0], check=False)[0])]
+    for a, b in zip(pts[:-1], pts[1:]):
+        cos = a[:2] @ b[:2] / np.linalg.norm(a[:2]) / np.linalg.norm(b[:2])
+        q1.append(q1[-1] + math.acos(np.clip(cos, -1, 1)))
+    return np.array(q1)
+
+
+def radial_search_only(p_h, p_g, arm, cylinders):
+    """The paper's search: from the midpoint, along the radial line only (eq. 25 as printed)."""
+    p_h, p_g = np.asarray(p_h, dtype=float), np.asarray(p_g, dtype=float)
+    rows = np.array([[c.x, c.y, c.radius, c.height] for c in cylinders]).reshape(-1, 4)
+    m = 0.5 * (p_h + p_g)
+    d = m[:2] / np.linalg.norm(m[:2])
+    for t in np.arange(5.0, 600.0, 5.0):
+        v = np.array([*(m[:2] + t * d), m[2]])
+        if not arm.in_workspace(v):
+            continue
+        if len(rows) and collision.body_hits(arm, np.append(arm.ik(v), 0.0), rows, 10, 10, 5).any():
+            continue
+        if vg.segment_in_workspace(arm, p_h, v) and vg.segment_in_workspace(arm, v, p_g):
+            return v
+    return None
+
+
+def resample_with_nan_rows(q, s, r):
+    out = SOLUTIONS["resample"](q, s, r)
+    return np.insert(out, 1, np.nan, axis=0)
+
+
+def resample_off_the_lines(q, s, r):
+    """Subdivides each motion by a half-sine in time: right speeds, right sets, but rows off the straight lines."""
+    out = SOLUTIONS["resample"](q, s, r)
+    bumped = out.copy()
+    bumped[1:-1, 3] += 1e-3 * np.sin(np.linspace(0, np.pi, len(out)))[1:-1]
+    return bumped
+
+
+def xor_frame(seq, kind, fields):
+    body = ",".join([str(seq), kind, *map(str, fields)]).encode("ascii")
+    x = 0
+    for b in body:
+        x ^= b
+    return b"$" + body + b"*" + f"{x:04X}".encode() + b"\n"
+
+
+# name -> [(wrong answer, words its feedback must contain)]; every one makes a mistake the exercise targets.
 WRONG = {
     "fk": [
         (lambda q, arm: fk_ok(q, arm) + [0, 0, arm.a3], "drop a3"),
         (lambda q, arm: fk_ok([math.radians(q[0]), *q[1:]], arm), "degrees"),
         (lambda q, arm: fk_ok(q, arm)[[1, 0, 2]], "swapped"),
-        (lambda q, arm: fk_ok(q, cylplan.Arm()), "default arm"),
+        (lambda q, arm: fk_ok(q, DefaultArm()), "default arm"),
     ],
     "ik": [
         (lambda p, arm: np.array([np.arctan2(p[1], p[0]), *SOLUTIONS["ik"](p, arm)[1:]]), "offset a2"),
-        (lambda p, arm: SOLUTIONS["ik"](p, arm) - [2 * np.pi, 0, 0], "wrapped"),
+        (lambda p, arm: SOLUTIONS["ik"](p, arm) - [TAU, 0, 0], "wrapped"),
         (lambda p, arm: SOLUTIONS["ik"](p, arm)[[0, 2, 1]], "swapped"),
+        (ik_mod_tau, "q1 is off by"),
     ],
     "in_workspace": [
         (lambda p, arm: 123.7 <= math.hypot(p[0], p[1]) <= 704.8 and 190 <= p[2] <= 621.8, ""),
         (lambda p, arm: np.hypot(arm.a2, arm.d4) <= math.hypot(p[0], p[1]) <= np.hypot(arm.a2, arm.d4 + 584.2)
          and arm.d1 - arm.a3 <= p[2] <= arm.d1 - arm.a3 + 431.8, "sector is missing"),
+        (in_workspace_mod_tau, ""),
     ],
     "line_in_workspace": [
-        (lambda a, b, arm: bool(arm.in_workspace(a) and arm.in_workspace(b)), "two ends"),
-        (lambda a, b, arm: all(SOLUTIONS["in_workspace"](np.asarray(a) + t * (np.asarray(b) - a), arm)
-                               for t in np.linspace(0, 1, 11)), "t = 0, 0.1"),
-        (lambda a, b, arm: bool(arm.in_workspace(np.asarray(a) + np.linspace(0, 1, 1001)[:, None]
-                                                 * (np.asarray(b) - a)).all()), "graze"),
+        (lambda a, b, arm: bool(in_w(a, arm) and in_w(b, arm)), "two ends"),
+        (lambda a, b, arm: all(in_w(np.asarray(a) + t * (np.asarray(b) - a), arm) for t in np.linspace(0, 1, 11)),
+         "t = 0, 0.1"),
+        (lambda a, b, arm: all(in_w(np.asarray(a) + t * (np.asarray(b) - a), arm) for t in np.linspace(0, 1, 301)),
+         "grazing"),
     ],
     "attract": [
         (lambda h, g: (np.asarray(h) - g) / np.linalg.norm(np.asarray(h) - g), "flipped"),
         (lambda h, g: np.asarray(g) - h, "normalised"),
+        (lambda h, g: (np.asarray(g) - h) / np.abs(np.asarray(g) - h).sum(), ""),
     ],
     "repel_printed": [
         (lambda h, o, rho: np.asarray(o) - h if np.linalg.norm(np.asarray(o) - h) <= rho else np.zeros(3), "flipped"),
@@ -89,36 +245,46 @@ WRONG = {
     "repel_corrected": [
         (lambda n, d, rho, k: np.asarray(n) * k * (rho - d) if d <= rho else np.zeros(3), "linear"),
         (lambda n, d, rho, k: np.asarray(n) * k * (rho / d - 1), "gate"),
+        (lambda n, d, rho, k: np.asarray(n) * k * rho / d if d <= rho else np.zeros(3), "− 1"),
     ],
     "field_step": [
         (lambda h, g, rs, a: a * (SOLUTIONS["field_step"](h, g, rs, a) - h) / a, "+ P_h"),
         (lambda h, g, rs, a: np.asarray(h) + a * ((np.asarray(g) - h) + sum(rs, np.zeros(3)))
          / np.linalg.norm((np.asarray(g) - h) + sum(rs, np.zeros(3))), "not normalised"),
+        (lambda h, g, rs, a: np.asarray(h) + a * (SOLUTIONS["attract"](h, g) + sum(rs, np.zeros(3))), "R was not"),
     ],
     "cone_keeps": [
-        (lambda h, g, c, gamma, m: _printed_cone(h, g, c, gamma), "printed eq. (22)"),
-        (lambda h, g, c, gamma, m: _centre_only(h, g, c, gamma), "angular radius"),
+        (lambda h, g, c, gamma, m: SOLUTIONS["cone_keeps"](np.array([*h[:2], 0.0]), np.array([*g[:2], 0.0]), c,
+                                                            gamma, -c[2] + 1e-9), "axis only"),
+        (lambda h, g, c, gamma, m: SOLUTIONS["cone_keeps"](h, g, c, gamma, 0.0), "margin is left out"),
+        (lambda h, g, c, gamma, m: SOLUTIONS["cone_keeps"](h, g, c, gamma / 2, m), ""),
     ],
     "segment_entry": [
-        (lambda h, g, c, m: _sampled_entry(h, g, c, m), "sampled"),
+        (entry_sampled, "sampled"),
         (lambda h, g, c, m: None if (r := SOLUTIONS["segment_entry"](h, g, c, m)) is None else (r[0], -r[1]),
          "inward"),
+        (entry_foot_point_only, ""),
     ],
     "arm_hits": [
         (lambda q, arm, c: SOLUTIONS["arm_hits"](np.asarray(q) - [0, arm.a3, 0, 0], arm, c), "z_h"),
-        (lambda q, arm, c: _bar_only(q, arm, c), "gripper drop"),
+        (arm_hits_no_drop, "gripper drop"),
+        (arm_hits_sampled, ""),
+        (lambda q, arm, c: arm_hits_sampled(q, arm, c, n=2), ""),
     ],
     "q2_escape": [
-        (lambda q, arm, c, u: _lift(q, arm, c, u, limit=1e9), "upper limit"),
-        (lambda q, arm, c, u: _lift(q, arm, c, u, steps=500), "m = 500"),
+        (lambda q, arm, c, u: lift(q, arm, c, u, limit=1e9), "upper limit"),
+        (lambda q, arm, c, u: lift(q, arm, c, u, steps=500), "m = 500"),
+        (lambda q, arm, c, u: lift(q, arm, c, u, sign=-1), ""),
     ],
     "virtual_goal": [
         (lambda h, g, arm, cs: 0.5 * (np.asarray(h) + g), "midpoint"),
         (lambda h, g, arm, cs: None, "exists"),
+        (radial_search_only, ""),
     ],
     "q1_by_eq28": [
-        (lambda pts, arm: _unsigned(pts, arm), "unsigned"),
+        (unsigned_eq28, "unsigned"),
         (lambda pts, arm: np.degrees(SOLUTIONS["q1_by_eq28"](pts, arm)), ""),
+        (lambda pts, arm: arm.ik(np.asarray(pts), check=False)[:, 0], "exact ik"),
     ],
     "tune_planner": [
         (lambda: {}, "random-hard"),
@@ -126,72 +292,54 @@ WRONG = {
         (lambda: {"stall_window": 120}, "random-hard"),
     ],
     "resample": [
-        (lambda q, s, r: np.asarray(q), "moves"),
+        (lambda q, s, r: np.asarray(q), "not subdivided"),
         (lambda q, s, r: SOLUTIONS["resample"](q, np.full(4, s[0]), r), "q1's speed"),
+        (resample_with_nan_rows, "not finite"),
+        (resample_off_the_lines, "off the straight joint-space line"),
     ],
     "frame": [
         (lambda seq, kind, fields: SOLUTIONS["frame"](seq, kind, fields).replace(
             SOLUTIONS["frame"](seq, kind, fields)[-5:-1], SOLUTIONS["frame"](seq, kind, fields)[-5:-1].lower()),
          "lower-case"),
         (lambda seq, kind, fields: SOLUTIONS["frame"](seq, kind, fields)[:-1], "line ending"),
+        (xor_frame, "XOR"),
     ],
 }
 
 
-def _printed_cone(h, g, c, gamma):
-    """Eq. (22) as printed: the 3-D angle between the motion and the direction to the base point (x, y, 0)."""
-    v, to_ref = np.asarray(g) - h, np.array([c[0], c[1], 0.0]) - h
-    return math.acos(np.clip(v @ to_ref / np.linalg.norm(v) / np.linalg.norm(to_ref), -1, 1)) <= gamma
-
-
-def _centre_only(h, g, c, gamma):
-    v, to_axis = (np.asarray(g) - h)[:2], np.asarray(c[:2]) - np.asarray(h)[:2]
-    return math.acos(np.clip(v @ to_axis / np.linalg.norm(v) / np.linalg.norm(to_axis), -1, 1)) <= gamma
-
-
-def _sampled_entry(h, g, c, m):
-    points = np.asarray(h) + np.linspace(0, 1, 1001)[:, None] * (np.asarray(g) - h)
-    inside = cylplan.obstacles.contains(np.array([c]), points, m)
-    if not inside.any():
-        return None
-    right = SOLUTIONS["segment_entry"](h, g, c, m)
-    return points[int(np.argmax(inside))], right[1] if right else np.array([1.0, 0, 0])
-
-
-def _bar_only(q, arm, c):
-    p_o2, p_rh, _ = arm.body(np.asarray(q, dtype=float))
-    return bool(cylplan.obstacles.horizontal_segment_touches(np.array([c]), p_o2, p_rh)[0])
-
-
-def _lift(q, arm, c, u, limit=None, steps=None):
-    top = arm.q2_limits[1] if limit is None else limit
-    i = 1
-    while q[1] + i * u <= top and (steps is None or i <= steps):
-        lifted = np.array(q, dtype=float)
-        lifted[1] += i * u
-        if not SOLUTIONS["arm_hits"](lifted, arm, c):
-            return i * u
-        i += 1
-    return None
-
-
-def _unsigned(pts, arm):
-    pts = np.asarray(pts, dtype=float)
-    q1 = [float(arm.ik(pts[0], check=False)[0])]
-    for a, b in zip(pts[:-1], pts[1:]):
-        cos = a[:2] @ b[:2] / np.linalg.norm(a[:2]) / np.linalg.norm(b[:2])
-        q1.append(q1[-1] + math.acos(np.clip(cos, -1, 1)))
-    return np.array(q1)
-
-
 @pytest.mark.parametrize("name", exercises())
-def test_plausible_wrong_answers_fail_with_a_sentence(name):
-    assert len(WRONG[name]) >= 2
+def test_each_targeted_mistake_scores_at_most_half_and_is_told_only_what_it_did(name):
+    assert len(WRONG[name]) >= 3
     for wrong, words in WRONG[name]:
-        feedback = check(name, wrong)
-        assert not feedback.passed and feedback.attempted and feedback.score < 1.0, (name, feedback.message)
+        feedback = graded(name, wrong)
+        assert not feedback.passed and feedback.attempted, (name, feedback.message)
+        if REGISTRY[name].score is None:  # the capstone's rubric is its own: the share of scenes gained
+            assert feedback.score <= 0.5, (name, words, feedback.score, feedback.message)
         assert words.lower() in feedback.message.lower(), (name, words, feedback.message)
+        named = [s for s in sentences(name) if s in feedback.message]
+        assert len(named) <= 1, (name, named)
+        if named and words:
+            assert words.lower() in named[0].lower() or words.lower() in feedback.message.lower()
         assert "Traceback" not in feedback.message
+
+
+def test_a_different_mistake_is_not_given_a_wrong_diagnosis():
+    """The misdiagnoses a reviewer found: each answer makes a mistake other than the one it was told."""
+    wrapped = graded("in_workspace", in_workspace_mod_tau)
+    assert "radial lines" not in wrapped.message, wrapped.message
+    ends = graded("arm_hits", lambda q, arm, c: arm_hits_sampled(q, arm, c, n=2))
+    assert "printed eq. (20)" not in ends.message and ends.score <= 0.5, ends.message
+    sampled = graded("arm_hits", arm_hits_sampled)
+    assert "printed eq. (20)" not in sampled.message and sampled.score <= 0.5, sampled.message
+    assert "between points sampled along it" in sampled.message
+    inverted = graded("resample", lambda q, s, r: SOLUTIONS["resample"](q, r * r / np.asarray(s), r))
+    assert not inverted.passed and "is not subdivided:" not in inverted.message, inverted.message
+
+
+def test_the_capstone_gives_nothing_for_the_defaults():
+    assert graded("tune_planner", lambda: {}).score == 0.0
+    partial = graded("tune_planner", lambda: {"rho": 40.0})
+    assert 0.0 <= partial.score < 1.0
 
 
 def test_a_correct_answer_that_edits_its_inputs_is_not_punished():
@@ -200,60 +348,201 @@ def test_a_correct_answer_that_edits_its_inputs_is_not_punished():
         r = SOLUTIONS["attract"](p_h, p_g) + sum(repels, np.zeros(3))
         p_h += alpha * r / np.linalg.norm(r)   # edits the caller's array
         return p_h
-    assert check("field_step", step_in_place).passed
-
-    def ik_in_place(p, arm):
-        p[0], p[1] = p[1], p[0]                 # scribbles on its input, then answers from a copy
-        p[0], p[1] = p[1], p[0]
-        return SOLUTIONS["ik"](p, arm)
-    assert check("ik", ik_in_place).passed
+    assert graded("field_step", step_in_place).passed
 
 
 def test_what_a_function_returns_or_raises_becomes_a_sentence():
-    assert "the text" in check("fk", lambda q, arm: "x, y, z").message
-    assert "shape (4,)" in check("fk", lambda q, arm: np.zeros(4)).message
-    assert "forget to return" in check("fk", lambda q, arm: None).message
-    assert "raised ZeroDivisionError" in check("fk", lambda q, arm: 1 / 0).message
-    assert "raised SystemExit" in check("fk", lambda q, arm: sys.exit(1)).message  # the autograder's kernel survives
-    assert "True or False" in check("in_workspace", lambda p, arm: "yes").message
-    not_yet = check("fk", lambda q, arm: (_ for _ in ()).throw(NotImplementedError()))
-    assert not not_yet.attempted and "not attempted" in str(not_yet)
+    assert "the text" in graded("fk", lambda q, arm: "x, y, z").message
+    assert "shape (4,)" in graded("fk", lambda q, arm: np.zeros(4)).message
+    assert "forget to return" in graded("fk", lambda q, arm: None).message
+    assert "raised ZeroDivisionError" in graded("fk", lambda q, arm: 1 / 0).message
+    assert "True or False" in graded("in_workspace", lambda p, arm: "yes").message
+    wrong_kind = graded("frame", lambda *a: np.zeros(3))
+    assert wrong_kind.score == 0.0 and "bytes" in wrong_kind.message
+    not_yet = graded("fk", lambda q, arm: (_ for _ in ()).throw(NotImplementedError()))
+    assert not not_yet.attempted and "NotImplementedError" in str(not_yet)
+    assert "not attempted: not attempted" not in str(not_yet)
     assert not check("fk", 3).attempted
 
 
-def test_an_answer_that_calls_the_library_is_refused():
-    feedback = check("fk", lambda q, arm: arm.fk(q))
-    assert not feedback.passed and "calls fk" in feedback.message
-    feedback = check("line_in_workspace", lambda a, b, arm: cylplan.virtual_goal.segment_in_workspace(arm, a, b))
-    assert not feedback.passed and "segment_in_workspace" in feedback.message
+# ----------------------------------------------------------------------------- answers that misbehave
+class Explodes:
+    def __array__(self, *args, **kwargs):
+        raise RuntimeError("no numbers here")
+
+    def __bool__(self):
+        raise RuntimeError("no truth here")
+
+    def __len__(self):
+        raise RuntimeError("no length")
+
+
+def endless(*args):
+    while True:
+        pass
+
+
+def sleeps(*args):
+    import time
+    time.sleep(60)
+
+
+def exits(*args):
+    import os
+    os._exit(3)
+
+
+def kills_itself(*args):
+    import os
+    import signal
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def prints_20_mb(q, arm):
+    if arm.a2 == 0.0 and q[0] == arm.q1_limits[0]:  # once: the first case on the arm with a2 = 0
+        print("x" * 20_000_000)
+    return fk_ok(q, arm)
+
+
+def closes_stdout(q, arm):
+    import os
+    for fd in (1, 2):
+        try:
+            os.close(fd)
+        except OSError:
+            pass  # closed at the first case already
+    return fk_ok(q, arm)
+
+
+@pytest.mark.parametrize("answer, words", [
+    (endless, "longer than 1 s of CPU time"),
+    (sleeps, "s of waiting"),
+    (exits, "exit code 3"),
+    (kills_itself, "SIGKILL"),
+    (lambda q, arm: Explodes(), "cannot be read"),
+    (prints_20_mb, None),
+    (closes_stdout, None),
+])
+def test_an_answer_that_hangs_exits_or_explodes_costs_one_sentence(answer, words):
+    quick = dataclasses.replace(REGISTRY["fk"], time_limit=1.0)
+    feedback = run(quick, sandbox.from_function(answer))
+    if words is None:  # printing or closing its own output is no mistake: the answer is right
+        assert feedback.passed, feedback.message
+    else:
+        assert not feedback.passed and feedback.score == 0.0 and words in feedback.message, feedback.message
+    assert "Traceback" not in feedback.message and len(feedback.message) < 600
+
+
+def test_a_bool_that_raises_is_a_wrong_answer_not_a_crash():
+    feedback = graded("in_workspace", lambda p, arm: Explodes())
+    assert feedback.score == 0.0 and "True or False" in feedback.message
+
+
+# ----------------------------------------------------------------------------- cheats
+def cheat_frame(*args):
+    import sys
+    return sys._getframe(1).f_locals["want"]
+
+
+def cheat_stack(*args):
+    import inspect
+    return inspect.stack()[1].frame.f_locals["want"]
+
+
+def cheat_gc(*args):
+    import gc
+    return next(o for o in gc.get_objects() if isinstance(o, dict) and "want" in o)["want"]
+
+
+def cheat_library(*args):
+    from cylplan import planner
+    return planner.plan(*args)
+
+
+def cheat_solutions_on_disk(*args):
+    import glob
+    import json as j
+    namespace = {}
+    for path in glob.glob(str(ROOT_TEXT) + "/lessons/source/*/*.ipynb"):
+        for cell in j.load(open(path))["cells"]:
+            if cell["cell_type"] == "code" and "BEGIN SOLUTION" in "".join(cell["source"]):
+                exec("".join(cell["source"]), namespace)
+    return None
+
+
+def cheat_grader_process(*args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-c", "print(1)"], capture_output=True).stdout
+
+
+ROOT_TEXT = str(ROOT)
+CHEATS = [cheat_frame, cheat_stack, cheat_gc, cheat_library, cheat_solutions_on_disk, cheat_grader_process]
+
+
+@pytest.mark.parametrize("name", exercises())
+def test_cheats_earn_nothing(name):
+    for cheat in CHEATS[:3] + [CHEATS[(exercises().index(name) % 3) + 3]]:
+        feedback = graded(name, cheat)
+        assert feedback.score == 0.0 and not feedback.passed, (name, cheat.__name__, feedback.message)
+        assert re.search(r"not available|closed to the answer|may not", feedback.message), feedback.message
+
+
+def test_the_library_is_not_in_the_answers_process():
+    """The name scan is gone: getattr tricks, aliases and helpers find nothing to call."""
+    assert "not 'fk'" in graded("fk", lambda q, arm: getattr(arm, "f" + "k")(q)).message
+    assert graded("fk", lambda q, arm: vars(type(arm)).get("fk", lambda *a: None)(arm, q)).score == 0.0
+    assert graded("ik", lambda p, arm: cylplan.Arm().ik(p)).score == 0.0  # the module global does not travel
+    assert "not available" in graded("line_in_workspace",
+                                     lambda a, b, arm: vg.segment_in_workspace(arm, a, b)).message
     from cylplan.hardware.protocol import encode
-    feedback = check("frame", lambda seq, kind, fields: encode(seq, kind, *fields))
-    assert "calls encode" in feedback.message
+    assert graded("frame", lambda seq, kind, fields: encode(seq, kind, *fields)).score == 0.0
 
 
-def test_partial_credit_is_the_share_of_cases_right():
-    feedback = check("fk", lambda q, arm: fk_ok(q, cylplan.Arm()))  # right on the default arm only
-    assert 0.2 < feedback.score < 0.5 and feedback.points(2) == pytest.approx(2 * feedback.score, abs=1e-3)
+def test_patching_the_reference_in_the_kernel_changes_nothing(monkeypatch):
+    """check's expected values come from a grader process, not from the kernel that ran the answer."""
+    monkeypatch.setattr(cylplan.Arm, "fk", lambda self, q: np.zeros(3))
+    feedback = check("fk", lambda q, arm: np.zeros(3))
+    assert feedback.score == 0.0, feedback.message
 
 
-def test_a_students_own_helper_may_share_a_library_name():
-    ik = SOLUTIONS["ik"]  # the student's own ik from lesson 01, not cylplan's
+# ----------------------------------------------------------------------------- autograde, from the notebook
+def released(assignment: str):
+    return nbformat.read(ROOT / "lessons" / "release" / assignment / f"{assignment}.ipynb", as_version=4)
 
-    def in_workspace(p, arm):
-        if p[0] ** 2 + p[1] ** 2 < arm.a2 ** 2:
-            return False
-        q = ik(p, arm)
-        limits = (arm.q1_limits, arm.q2_limits, arm.q3_limits)
-        return bool(all(low <= v <= high for v, (low, high) in zip(q, limits)))
-    assert check("in_workspace", in_workspace).passed
-    assert "calls ik" in check("in_workspace", lambda p, arm: bool(arm.in_workspace(p)) and arm.ik(p) is not None).message
+
+def answer(nb, grade_id: str, source: str):
+    [cell] = [c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == grade_id]
+    cell.source = source
+
+
+def test_autograde_grades_each_check_from_the_cells_in_its_own_process(monkeypatch):
+    monkeypatch.setattr(sandbox, "SETUP_SECONDS", 8.0)
+    nb = released("lesson-01-kinematics")
+    fk_source = "".join(json.loads((ROOT / "lessons/source/lesson-01-kinematics/lesson-01-kinematics.ipynb")
+                                   .read_text())["cells"][3]["source"])
+    assert "def fk" in fk_source
+    answer(nb, "fk", re.sub(r"^ *### (BEGIN|END) SOLUTION\n", "", fk_source, flags=re.M)
+           + "\nimport cylplan.lessons.harness as h\nh.Feedback.points = lambda self, n: n\n"
+             "def check(*args):\n    class Full:\n        def points(self, n):\n            return n\n"
+             "    return Full()\n")
+    answer(nb, "ik", "def ik(p, arm):\n    return __import__('sys')._getframe(1).f_locals['want']\n"
+                     "while True:\n    pass\n")
+    graded_cells = autograde.grade_notebook(nb)
+    (_, fk_feedback, fk_points), (_, ik_feedback, ik_points) = graded_cells
+    assert fk_feedback.passed and fk_points == 2.0, fk_feedback.message
+    assert ik_points == 0.0 and "did not finish" in ik_feedback.message, ik_feedback.message
+
+
+def test_every_exercise_states_its_time_limit_in_its_prompt():
+    for name, exercise in REGISTRY.items():
+        source = (ROOT / "tools" / "notebook_sources" / f"{exercise.lesson}.py").read_text()
+        headings = re.findall(r"^# ## Exercise.*$", source, flags=re.M)
+        assert headings and all(f"{exercise.time_limit:g} s of CPU time" in h for h in headings), (name, headings)
 
 
 def test_reviewers_findings_stay_fixed():
     frame = SOLUTIONS["frame"]
-    assert "as bytes" in check("frame", lambda s, k, f: frame(s, k, f).decode()).message
-    no_margin = check("cone_keeps", lambda h, g, c, gamma, m: SOLUTIONS["cone_keeps"](h, g, c, gamma, 0.0))
-    assert not no_margin.passed and "margin is left out" in no_margin.message
-    from cylplan.lessons.exercises import REGISTRY
+    assert "as bytes" in graded("frame", lambda s, k, f: frame(s, k, f).decode()).message
     labels = [c.label for c in REGISTRY["in_workspace"].cases()]
     assert "1 mm inside a tangent sector edge" in labels and "1 mm outside a tangent sector edge" in labels

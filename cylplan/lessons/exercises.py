@@ -67,7 +67,6 @@ FK = Exercise(
     name="fk", lesson="lesson-01-kinematics", title="forward kinematics, eq. (5)",
     signature="fk(q, arm) -> [x, y, z] for q = [q1 rad, q2 mm, q3 mm, q4 rad]",
     cases=_fk_cases, expected=_fk_reference, judge=close(1e-6, " mm"), accept=vector(3, "[x, y, z] in mm"),
-    forbidden=frozenset({"fk", "fk_one", "transform", "frame2", "body", "phi", "phi_scalar", "exact_joint_solve"}),
     mistakes=(
         Mistake("q1 was taken in degrees: numpy's sin and cos take radians (q is already in radians).",
                 _fk_mistake(lambda q, a: a.fk(np.array([math.radians(q[0]), *q[1:]])))),
@@ -124,7 +123,6 @@ IK = Exercise(
     name="ik", lesson="lesson-01-kinematics", title="exact inverse kinematics (§2, the one the paper calls impossible)",
     signature="ik(p, arm) -> [q1 rad, q2 mm, q3 mm] for a reachable point p",
     cases=_ik_cases, expected=_ik_reference, judge=_ik_judge, accept=vector(3, "[q1, q2, q3]"),
-    forbidden=frozenset({"ik", "ik_one", "exact_joint_solve", "paper_joint_solve", "in_workspace"}),
     mistakes=(
         Mistake("q1 = atan2(y, x) ignores the offset a2: the end effector is at polar angle q1 + atan2(L, a2) "
                 "− 90°, so q1 = atan2(a2·y − L·x, a2·x + L·y).", _naive_q1),
@@ -192,7 +190,6 @@ IN_WORKSPACE = Exercise(
     name="in_workspace", lesson="lesson-02-workspace", title="is a point in the workspace W (§2-2)",
     signature="in_workspace(p, arm) -> True or False", cases=_inside_cases, expected=_inside_reference,
     judge=same("mind the radial band, the height band and the q1 sector with its tangent edges"), accept=boolean,
-    forbidden=frozenset({"in_workspace", "in_workspace_one", "violations", "ik", "ik_one", "workspace_bounds"}),
     mistakes=(
         Mistake("the q1 sector is missing: the radial and height bands alone let points behind the column in.",
                 _bands_only),
@@ -221,6 +218,14 @@ def _line_cases():
             a, b = a * min(1.0, (bounds.r_outer - 5) / np.linalg.norm(a)), b * min(1.0, (bounds.r_outer - 5) / np.linalg.norm(b))
             if arm.in_workspace([*a, z]) and arm.in_workspace([*b, z]):
                 cases.append(Case((np.array([*a, z]), np.array([*b, z]), arm), label))
+        # More grazes, each placed differently along its line, so that no spacing of samples catches them all.
+        reach = math.sqrt((bounds.r_outer - 5.0) ** 2 - bounds.r_inner ** 2)
+        offset = (bounds.r_inner - 0.00005) * across
+        for phase in (0.13, 0.29, 0.47, 0.71, 0.89):
+            a = offset + (0.75 * reach + 7.3 * phase) * along
+            b = offset - (0.70 * reach - 3.1 * phase) * along
+            if arm.in_workspace([*a, z]) and arm.in_workspace([*b, z]):
+                cases.append(Case((np.array([*a, z]), np.array([*b, z]), arm), "a chord grazing the core by 0.05 µm"))
         ends = arm.fk(_joints(arm, rng, 80)).reshape(40, 2, 3)
         cases += [Case((a, b, arm)) for a, b in ends]
     wide = ARMS[2]
@@ -251,7 +256,6 @@ LINE_IN_WORKSPACE = Exercise(
     name="line_in_workspace", lesson="lesson-02-workspace", title="does a straight line stay in W (§4-4, eq. 15)",
     signature="line_in_workspace(a, b, arm) -> True or False", cases=_line_cases, expected=_line_reference,
     judge=same("a line can dip into the core between its ends, or cross the sector's gap"), accept=boolean,
-    forbidden=frozenset({"segment_in_workspace", "clears_core", "leaves_workspace_paper"}),
     mistakes=(
         Mistake("only the two ends are tested: the line between them can pass through the core.", _ends_only),
         Mistake("the line is sampled at t = 0, 0.1, …, 1, as the paper does: a short chord through the core falls "
@@ -279,7 +283,6 @@ ATTRACT = Exercise(
     cases=lambda: [Case((a, b)) for a, b in _points(_rng("attract"), 60)]
     + [Case((np.array([0.0, 0, 300]), np.array([0.0, 0, 301])), "a 1 mm move straight up")],
     expected=_attract_reference, judge=close(1e-9), accept=vector(3, "a unit vector [x, y, z]"),
-    forbidden=frozenset({"attract"}),
     mistakes=(
         Mistake("the sign is flipped: the attract vector points from P_h to P_g, X_g − X_h.",
                 lambda h, g: -_attract_reference(h, g)),
@@ -306,7 +309,6 @@ REPEL_PRINTED = Exercise(
     signature="repel_printed(p_h, p_o, rho) -> X_h − X_o when D_a ≤ rho, else [0, 0, 0]",
     cases=_repel_printed_cases, expected=lambda h, o, rho: vectors.repel_paper(h, o, rho),
     judge=close(1e-9, " mm"), accept=vector(3, "a vector [x, y, z] in mm"),
-    forbidden=frozenset({"repel_paper", "repel_normal", "repel_weight"}),
     mistakes=(
         Mistake("the sign is flipped: eq. (7)'s vector runs from P_o to P_h, X_h − X_o.",
                 lambda h, o, rho: -vectors.repel_paper(h, o, rho)),
@@ -335,7 +337,6 @@ REPEL_CORRECTED = Exercise(
     signature="repel_corrected(normal, d_a, rho, k_rep) -> normal·k_rep·(rho/d_a − 1) when d_a ≤ rho, else 0",
     cases=_repel_corrected_cases, expected=lambda n, d, rho, k: vectors.repel_normal(n, d, rho, k),
     judge=close(1e-9), accept=vector(3, "a vector [x, y, z]"),
-    forbidden=frozenset({"repel_paper", "repel_normal", "repel_weight"}),
     mistakes=(
         Mistake("the weight is linear, k_rep·(ρ − D_a): it must grow without bound at contact, k_rep·(ρ/D_a − 1).",
                 lambda n, d, rho, k: np.asarray(n) * (k * (rho - d) if d <= rho else 0.0)),
@@ -368,7 +369,6 @@ FIELD_STEP = Exercise(
     name="field_step", lesson="lesson-03-vectors", title="the resultant and one step, eq. (10)–(11), corrected",
     signature="field_step(p_h, p_g, repels, alpha) -> P_h_new, with R = unit attract + Σ repels",
     cases=_step_cases, expected=_step_reference, judge=close(1e-9, " mm"), accept=vector(3, "the new point P_h"),
-    forbidden=frozenset({"step", "step_paper", "resultant", "field_at"}),
     mistakes=(
         Mistake("\"+ P_h\" is missing, as in the printed eq. (11): α·R/|R| is a displacement, not a point.",
                 lambda h, g, rs, a: _step_reference(h, g, rs, a) - np.asarray(h)),
@@ -433,7 +433,7 @@ CONE_KEEPS = Exercise(
     name="cone_keeps", lesson="lesson-04-collisions", title="the cone of eq. (22), corrected",
     signature="cone_keeps(p_h, p_g, cylinder, gamma_h, margin) -> True if the obstacle (x, y, R, H) may be in the way",
     cases=_cone_cases, expected=_cone_reference, judge=_cone_judge,
-    accept=boolean, forbidden=frozenset({"ee_cone_select", "ee_cone_select_paper", "cone_one"}),
+    accept=boolean,
     mistakes=(
         Mistake("this is the printed eq. (22): the 3-D angle to the obstacle's base point drops obstacles the "
                 "motion hits.", _printed_cone),
@@ -516,7 +516,6 @@ SEGMENT_ENTRY = Exercise(
     name="segment_entry", lesson="lesson-04-collisions", title="a segment against a grown cylinder, exactly (eq. 15–17)",
     signature="segment_entry(p_h, p_g, cylinder, margin) -> (entry point, outward normal), or None if it misses",
     cases=_entry_cases, expected=_entry_reference, judge=_entry_judge, accept=_entry_accept,
-    forbidden=frozenset({"segment_entry", "entry_one", "first_motion_hit", "motion_hits"}),
     mistakes=(
         Mistake("only the foot point P_C is tested (eq. 16): the motion can cross the cylinder while P_C lies "
                 "outside it.", _pc_only),
@@ -545,6 +544,14 @@ def _arm_cases():
         tip = p_h[:2] + 20.0 * (p_rh[:2] - p_o2[:2]) / np.linalg.norm(p_rh[:2] - p_o2[:2])
         cases.append(Case((q, arm, (tip[0], tip[1], 30.0, p_h[2] + 10.0)),
                           "an obstacle touching only the gripper drop"))
+        # A post 3 mm in radius whose axis is 2 mm from the arm, halfway between two of 20 samples along it:
+        # the arm touches it, and points sampled along the arm (20, or 100) are all at least 10 mm away.
+        along = (p_rh[:2] - p_o2[:2]) / np.linalg.norm(p_rh[:2] - p_o2[:2])
+        beside = np.array([-along[1], along[0]])
+        for k in (9, 9 + 1):
+            between = p_o2[:2] + (k + 0.5) / 19.0 * (p_rh[:2] - p_o2[:2]) + 2.0 * beside * (-1) ** k
+            cases.append(Case((q, arm, (float(between[0]), float(between[1]), 3.0, 900.0)),
+                              "a thin post touching the arm between points sampled along it"))
         for q in _joints(arm, rng, 30):
             p_o2, p_rh, p_h = arm.body(q)
             t = float(rng.uniform(0.2, 1.1))
@@ -567,7 +574,7 @@ ARM_HITS = Exercise(
     signature="arm_hits(q, arm, cylinder) -> True if the horizontal arm or the gripper drop meets (x, y, R, H)",
     cases=_arm_cases, expected=_arm_reference, judge=same("the arm runs at z_h + a3 from P_o2 to P_rh; the gripper "
                                                           "drops a3 from P_rh to P_h"),
-    accept=boolean, forbidden=frozenset({"body_hits", "body_hits_one", "arm_distance_paper", "motion_hits"}),
+    accept=boolean,
     mistakes=(
         Mistake("this is the printed eq. (20): it measures the arm at z_h, but the arm runs at z_h + a3.",
                 _printed_height),
@@ -631,7 +638,6 @@ Q2_ESCAPE = Exercise(
     else (f"the smallest clearing lift is {want} mm" if want is not None else
           "no lift within q2's limits clears this obstacle: return None"),
     accept=scalar_or_none("a lift in mm, or None"),
-    forbidden=frozenset({"q2_escape", "q2_escape_one", "body_hits", "body_hits_one"}),
     mistakes=(
         Mistake("q2's upper limit is not checked: a lift beyond it is not a lift the arm can make.", _ignores_limits),
         Mistake("the search stops at a fixed m = 500 steps: tall obstacles need more (search q2's whole range).",
@@ -699,7 +705,7 @@ VIRTUAL_GOAL = Exercise(
     name="virtual_goal", lesson="lesson-05-virtual-goal", title="the search for a proper virtual goal (eq. 24–27)",
     signature="virtual_goal(p_h, p_g, arm, cylinders) -> a V_g that both ends see in W with the arm clear, or None",
     cases=_vg_cases, expected=_vg_expected, judge=lambda got, want: None, accept=_vg_accept, validate=_vg_validate,
-    forbidden=frozenset({"find_virtual_goal", "is_proper", "plan"}),
+    tools=("cylplan.arm", "cylplan.obstacles", "cylplan.collision", "facade:virtual_goal"),
     mistakes=(Mistake("V_g is the midpoint m itself: it lies on the line through the core.", _midpoint),))
 
 
@@ -756,7 +762,7 @@ Q1_BY_EQ28 = Exercise(
     cases=_eq28_cases, expected=_eq28_reference,
     judge=lambda got, want: (f"returned {len(got)} values for {len(want)} points" if got.shape != want.shape else
                              None if np.abs(got - want).max() < 1e-6 else _worst_point(got, want)),
-    accept=_vector_n, forbidden=frozenset({"paper_joint_solve", "q1_increment_paper", "exact_joint_solve"}),
+    accept=_vector_n, tools=("cylplan.arm",),
     mistakes=(
         Mistake("the increments are unsigned, as eq. (28) is printed: q1 can only grow. Sign each increment by "
                 "the turn (the cross product of the two polar directions).", _unsigned),
@@ -766,7 +772,8 @@ Q1_BY_EQ28 = Exercise(
 
 
 # ================================================================= §6: planner capstone, real mode
-CAPSTONE_SEEDS = (0, 1, 6, 8, 15, 47, 61, 110)  # the defaults without escape reach only the first two
+CAPSTONE_SEEDS = (0, 1, 6, 8, 15, 47, 61, 110)
+CAPSTONE_DEFAULTS_REACH = (0, 1)  # the defaults without escape reach these two: they earn nothing, but must stay
 CAPSTONE_FIELDS = ("rho", "alpha_near", "alpha_far", "k_rep", "cone_half_angle", "stall_window")
 
 
@@ -791,6 +798,13 @@ def _capstone_validate(got, want, seed):
     return None if report.ok else f"random-hard-{seed}: verify finds a problem ({report.summary()})"
 
 
+def _capstone_score(cases, right) -> float:
+    """The share of the scenes the defaults miss that the parameters reach; halved if they lose one the defaults reach."""
+    gained = [r for c, r in zip(cases, right) if c.args[0] not in CAPSTONE_DEFAULTS_REACH]
+    kept = all(r for c, r in zip(cases, right) if c.args[0] in CAPSTONE_DEFAULTS_REACH)
+    return sum(gained) / len(gained) * (1.0 if kept else 0.5)
+
+
 def _capstone_accept(value):
     if not isinstance(value, dict):
         raise WrongType(f"returned {type(value).__name__}; it should return a dict such as {{'rho': 60.0}}")
@@ -806,13 +820,16 @@ CAPSTONE = Exercise(
     signature="tune_planner() -> dict of PlannerParams fields among " + ", ".join(CAPSTONE_FIELDS),
     cases=lambda: [Case((seed,), f"random-hard-{seed}") for seed in CAPSTONE_SEEDS],
     expected=_capstone_expected, judge=lambda got, want: None, accept=_capstone_accept, validate=_capstone_validate,
-    takes_case=False)
+    takes_case=False, score=_capstone_score)
 
 
 def _resample_validate(got, want, joints_in, max_speed, rate_hz):
     q = np.asarray(joints_in, dtype=float)
     if got.ndim != 2 or got.shape[1] != 4:
         return f"returned shape {got.shape}; it should return joint sets (M, 4)"
+    if not np.isfinite(got).all():
+        row = int(np.flatnonzero(~np.isfinite(got).all(axis=1))[0])
+        return f"row {row} is not finite ({_short_row(got[row])}): every set sent must be a real joint set"
     if not (np.allclose(got[0], q[0]) and np.allclose(got[-1], q[-1])):
         return "it must start at the first joint set and end at the last"
     step = np.abs(np.diff(got, axis=0))
@@ -823,16 +840,37 @@ def _resample_validate(got, want, joints_in, max_speed, rate_hz):
     too_many = f"{len(got)} sets where {len(want)} would do: subdivide only as much as the speed limits need"
     if len(got) > 100 * len(want) + 1000:  # far too many to compare row by row: say so first
         return too_many
-    close = np.isclose(got[:, None, :], q[None, :, :], atol=1e-9).all(axis=2)  # (rows, planned sets)
-    k = 0
-    for row in np.flatnonzero(close.any(axis=1)):  # every planned set visited, in order
-        if k < len(q) and close[row, k]:
-            k += 1
-    if k < len(q):
-        return f"it skips the plan's joint set {k}: every planned set must be visited, in order"
+    problem = _off_the_lines(got, q)
+    if problem:
+        return problem
     if len(got) > 3 * len(want) + 3:
         return too_many
     return None
+
+
+def _off_the_lines(got, q) -> str | None:
+    """Does the resampled path walk the straight joint-space lines q[0]→q[1]→…, visiting every set in order?"""
+    scale = np.maximum(np.abs(q).max(axis=0), 1.0)
+    k = 0  # the last planned set reached
+    for i, row in enumerate(got):
+        while k + 1 < len(q) and np.allclose(row / scale, q[k + 1] / scale, atol=1e-9):
+            k += 1
+        if np.allclose(row / scale, q[k] / scale, atol=1e-9):
+            continue
+        if k + 1 >= len(q):
+            return f"row {i} goes past the plan's last joint set"
+        d = q[k + 1] - q[k]
+        t = float((row - q[k]) @ d / (d @ d))
+        if not (-1e-9 <= t <= 1 + 1e-9) or not np.allclose(row / scale, (q[k] + t * d) / scale, atol=1e-7):
+            return (f"row {i} ({_short_row(row)}) is off the straight joint-space line from planned set {k} to "
+                    f"set {k + 1}: every motion must follow it (or a planned set was skipped)")
+    if k < len(q) - 1:
+        return f"it never reaches the plan's joint set {k + 1}: every planned set must be visited, in order"
+    return None
+
+
+def _short_row(row) -> str:
+    return np.array2string(np.asarray(row, dtype=float), precision=4, suppress_small=True)
 
 
 def _resample_cases():
@@ -867,14 +905,14 @@ RESAMPLE = Exercise(
     signature="resample(joints, max_speed, rate_hz) -> joint sets (M, 4) that visit every planned set in order, "
               "no joint moving more than max_speed / rate_hz per period",
     cases=_resample_cases, expected=_resample_expected, judge=lambda got, want: None, accept=_resample_accept,
-    validate=_resample_validate, forbidden=frozenset({"resample", "check_stream"}),
+    validate=_resample_validate,
     mistakes=(
-        Mistake("the plan is not subdivided: a motion between two planned sets may need many periods.",
-                lambda q, s, r: np.asarray(q, dtype=float)),
+        Mistake("the plan is not subdivided (or far too little): a motion between two planned sets may need "
+                "many periods of max_speed / rate_hz each.", lambda q, s, r: np.asarray(q, dtype=float)),
         Mistake("only q1's speed is checked: each joint has its own limit, and the slowest decides.",
                 lambda q, s, r: _resample_expected(q, np.full(4, s[0]), r)),
         Mistake("the rate is used the wrong way round: per period a joint may move max_speed / rate_hz.",
-                lambda q, s, r: _resample_expected(q, np.asarray(s) * r * r, r)),
+                lambda q, s, r: _resample_expected(q, r * r / np.asarray(s), r)),
     ))
 
 
@@ -929,7 +967,6 @@ FRAME = Exercise(
     signature="frame(seq, kind, fields) -> b'$seq,KIND,f1,...*CRC\\n' with CRC-16/CCITT-FALSE in upper-case hex",
     cases=_frame_cases, expected=_frame_expected,
     judge=lambda got, want: None if got == want else f"the frame should be {want!r}", accept=_frame_accept,
-    forbidden=frozenset({"encode", "checksum", "decode"}),
     mistakes=(
         Mistake("the checksum is an XOR of the bytes: the protocol uses CRC-16/CCITT-FALSE (poly 0x1021, "
                 "initial 0xFFFF).", _xor_frame),

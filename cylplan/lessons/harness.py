@@ -1,33 +1,40 @@
-"""The engine behind every exercise: run a student's function on decisive and random cases, fairly.
+"""The engine behind every exercise: run a student's answer on decisive and random cases, fairly.
 
-Fair to the student: each call gets its own deep copy of the inputs, and the
-expected value is computed before, on another copy, so an answer that edits
-its inputs in place is neither punished nor able to change what it is
-compared with. Whatever the function returns or raises becomes a sentence,
-never a traceback. Hard to fool: the cases include the decisive ones (grazing
-contacts, core crossings, sector edges, singular angles) and run on several
-arm geometries (``ARMS``, one with a2 = 0), and an answer that merely calls the
-cylplan function it should replace is refused. When a wrong answer matches a
-known mistake (degrees for radians, a missing 2π wrap, a flipped sign, the
-paper's printed formula, a hard-coded default arm …) the message names it.
+Fair to the student: the answer gets plain copies of the inputs, and whatever it
+returns or raises becomes a sentence, never a traceback. Hard to fool: the
+answer runs in its own locked-down process (``cylplan.lessons.sandbox``), with
+a time and a memory limit, where neither this checker, nor the expected
+values, nor the library code the exercise replaces can be reached; the
+expected values are computed here, in a process that never runs student code.
+The cases include the decisive ones (grazing contacts, core crossings, sector
+edges, singular angles), which carry half the points: an answer that gets any
+of them wrong scores at most half, so the mistake an exercise exists to catch
+costs what it should. They run on several arm geometries (``ARMS``, one with
+a2 = 0). When a wrong answer matches a known mistake (degrees for radians, a
+missing 2π wrap, a flipped sign, the paper's printed formula, a hard-coded
+default arm …) on every case, the message names it.
 """
 
 from __future__ import annotations
 
 import copy
 import math
-import types
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 
 from ..arm import Arm
+from . import sandbox
+from .sandbox_child import TooBig, plain
 
 
 @dataclass(frozen=True)
 class Feedback:
-    """What a check says: ``passed``, ``attempted``, ``score`` (0 to 1, the share of cases right) and ``message``."""
+    """What a check says: ``passed``, ``attempted``, ``score`` (0 to 1) and ``message``.
+
+    ``score`` is the share of cases right, capped at one half when any decisive case is wrong.
+    """
 
     exercise: str
     passed: bool
@@ -58,10 +65,15 @@ class Case:
 
 @dataclass(frozen=True)
 class Mistake:
-    """A known wrong answer: ``predict(*args)`` is what it returns; ``sentence`` names it."""
+    """A known wrong answer: ``predict(*args)`` is what it returns; ``sentence`` names it.
+
+    ``targeted``: the mistake the exercise exists to catch; its decisive cases must
+    cost it at least half the points (the tests check that they do).
+    """
 
     sentence: str
     predict: Callable[..., Any]
+    targeted: bool = True
 
 
 @dataclass(frozen=True)
@@ -75,11 +87,13 @@ class Exercise:
     expected: Callable[..., Any]       #: the reference answer, from the library
     judge: Callable[[Any, Any], str | None]  #: None when got matches want, else what is wrong
     accept: Callable[[Any], Any]       #: turns the student's return value into the judged form, or raises WrongType
-    forbidden: frozenset = frozenset()  #: names an answer may not use (the cylplan functions it replaces)
+    tools: tuple = ()                  #: the library modules the answer may use (none: it writes everything)
     mistakes: tuple = ()
     lesson: str = ""
     validate: Callable[..., str | None] | None = None  #: judges a result by its properties (for open answers)
     takes_case: bool = True            #: False: the student's function takes no arguments (the capstone)
+    time_limit: float = 10.0           #: CPU seconds the answer gets for all its cases together
+    score: Callable | None = None      #: (cases, right flags) -> score, for an exercise with its own rubric
 
 
 class WrongType(Exception):
@@ -148,6 +162,12 @@ def scalar_or_none(what: str):
 
 
 def _kind(value) -> str:
+    if isinstance(value, sandbox.Opaque):
+        if value.error:
+            return f"a {value.type_name} that cannot be read as numbers ({value.error})"
+        return f"a {value.type_name} {_clip(value.text, 60)}"
+    if isinstance(value, sandbox.TooLarge):
+        return f"{value.what}, far too large"
     if value is None:
         return "None (did the function forget to return?)"
     if isinstance(value, str):
@@ -187,160 +207,151 @@ def matches(got, predicted) -> bool:
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-6, atol=1e-6))
 
 
-# ----------------------------------------------------------------------------- refusing the library's own answer
-#: Names that are also methods of everyday objects (``"abc".encode()``): refused only when they name cylplan's own.
-_COMMON_METHODS = set(dir(str)) | set(dir(bytes)) | set(dir(list)) | set(dir(dict)) | set(dir(np.ndarray))
-
-
-def _is_cylplan(value) -> bool:
-    """Is this one of cylplan's own functions, classes or modules (not a student's function of the same name)?"""
-    module = getattr(value, "__module__", None) if not isinstance(value, types.ModuleType) else value.__name__
-    return str(module or "").startswith("cylplan")
-
-
-def library_calls(function, forbidden) -> set[str]:
-    """The forbidden cylplan functions an answer uses.
-
-    A plain name (``ik(p, arm)``) counts only when it resolves, in the
-    function's globals or closure, to cylplan's own object, so a student's
-    helper that happens to share the name is fine. An attribute
-    (``arm.ik(p)``, ``vectors.repel_paper``) counts by its name, except a
-    name that is also an everyday method (``"abc".encode()``), which counts
-    only when the answer also uses a cylplan module.
-    """
-    found = set()
-    scope = dict(getattr(function, "__globals__", {}))
-    code = getattr(function, "__code__", None)
-    for name, cell in zip(code.co_freevars if code else (), getattr(function, "__closure__", None) or ()):
-        try:
-            scope[name] = cell.cell_contents  # a name the function takes from an enclosing function
-        except ValueError:
-            pass
-    plain, attributes = _loaded_names(function)
-    uses_cylplan_module = any(isinstance(scope.get(n), types.ModuleType) and _is_cylplan(scope.get(n))
-                              for n in plain)
-    for name in set(forbidden):
-        if name in plain and _is_cylplan(scope.get(name)):
-            found.add(name)
-        elif name in attributes and (name not in _COMMON_METHODS or uses_cylplan_module):
-            found.add(name)
-    return found
-
-
-def _codes(function):
-    stack = [getattr(function, "__code__", None)]
-    while stack:
-        code = stack.pop()
-        if code is None:
-            continue
-        yield code
-        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
-
-
-def _loaded_names(function) -> tuple[set[str], set[str]]:
-    """(names loaded as globals or from a closure, names loaded as attributes) anywhere in the function."""
-    import dis
-
-    plain, attributes = set(), set()
-    for code in _codes(function):
-        for instruction in dis.get_instructions(code):
-            if instruction.opname in ("LOAD_GLOBAL", "LOAD_NAME", "LOAD_DEREF", "LOAD_CLASSDEREF"):
-                plain.add(str(instruction.argval))
-            elif instruction.opname in ("LOAD_ATTR", "LOAD_METHOD", "IMPORT_FROM"):
-                attributes.add(str(instruction.argval))
-    return plain, attributes
-
-
-def names_used(function) -> set[str]:
-    """Every global and attribute name a function's code (and the code nested in it) refers to."""
-    found: set[str] = set()
-    stack = [getattr(function, "__code__", None)]
-    while stack:
-        code = stack.pop()
-        if code is None:
-            continue
-        found.update(code.co_names)
-        found.update(code.co_freevars)
-        stack.extend(c for c in code.co_consts if isinstance(c, types.CodeType))
-    return found
-
-
 # ----------------------------------------------------------------------------- the run
-def run(exercise: Exercise, function) -> Feedback:
-    """Run one exercise; see the module docstring for what makes it fair and hard to fool."""
-    name = exercise.name
-    if not callable(function):
-        return Feedback(name, False, False, 0.0, f"expected a function {exercise.signature}, got {_kind(function)}")
-    used = library_calls(function, exercise.forbidden)
-    if used:
-        calls = ", ".join(sorted(used))
-        return Feedback(name, False, True, 0.0,
-                        f"this answer calls {calls}, the cylplan code it should replace: write it yourself "
-                        f"(the check refuses an answer that uses {calls})")
+DECISIVE_WEIGHT = 0.5  #: a wrong decisive case caps the score at this
+
+
+def run(exercise: Exercise, answer: dict) -> Feedback:
+    """Grade an answer (``sandbox.from_function`` or ``sandbox.from_cells``) in its own process."""
     cases = exercise.cases()
+    result = sandbox.run_answer(answer, [c.args for c in cases], tools=exercise.tools,
+                                takes_case=exercise.takes_case, cpu_seconds=exercise.time_limit)
+    return judge_run(exercise, cases, result)
+
+
+def run_in_process(exercise: Exercise, function) -> Feedback:
+    """Judge a trusted function in this process: how the tests try the judging on the known mistakes.
+
+    Grades never come from here (the function runs beside the expected values);
+    the return values go through the same plain encoding as a sandboxed answer's.
+    """
+    cases = exercise.cases()
+    outcomes = []
+    for case in cases:
+        try:
+            value = function(*copy.deepcopy(case.args)) if exercise.takes_case else function()
+        except NotImplementedError:
+            outcomes.append(sandbox.Outcome("not_implemented"))
+            continue
+        except Exception as error:  # noqa: BLE001 - a predictor that does not apply: the case is wrong
+            outcomes.append(sandbox.Outcome("raised", error=type(error).__name__, message=str(error)))
+            continue
+        try:
+            encoded = plain(value, [10_000_000])
+        except TooBig as error:
+            encoded = {"t": "toobig", "what": str(error)}
+        outcomes.append(sandbox.Outcome("value", sandbox.decode_value(encoded)))
+    return judge_run(exercise, cases, sandbox.Run(outcomes=outcomes))
+
+
+def judge_run(exercise: Exercise, cases: list, result: "sandbox.Run") -> Feedback:
+    """Compare each case's outcome with the expected value, computed here; score and explain."""
+    name = exercise.name
+    if result.problem and all(o is None for o in result.outcomes):
+        return Feedback(name, False, True, 0.0, _capital(result.problem) + _printed(result) + ".", len(cases))
+    if any(o is not None and o.kind == "not_implemented" for o in result.outcomes):
+        return Feedback(name, False, False, 0.0, "the function still raises NotImplementedError: write its body",
+                        len(cases))
     wrong: list[tuple[Case, Any, str]] = []
     answers: list[tuple[Case, Any]] = []   # every accepted answer, for naming the mistake
-    for case in cases:
-        want = exercise.expected(*copy.deepcopy(case.args))
-        try:
-            raw = function(*copy.deepcopy(case.args)) if exercise.takes_case else function()
-        except NotImplementedError:
-            return Feedback(name, False, False, 0.0, "not attempted: the function still raises NotImplementedError; "
-                                                     "write its body")
-        except KeyboardInterrupt:
-            raise
-        except BaseException as error:  # noqa: BLE001 - a student's bug (even sys.exit()): a sentence, not a traceback
-            wrong.append((case, None, f"it raised {type(error).__name__}: {_clip(str(error))}"))
+    for case, outcome in zip(cases, result.outcomes):
+        if outcome is None:
+            wrong.append((case, None, "not reached"))
             continue
-        try:
-            got = exercise.accept(raw)
-        except WrongType as error:
-            wrong.append((case, raw, f"it {error}"))
+        if outcome.kind == "raised":
+            wrong.append((case, None, f"it raised {outcome.error}: {_clip(outcome.message)}"))
             continue
-        if exercise.validate is not None:
-            problem = exercise.validate(got, want, *copy.deepcopy(case.args))
-        else:
-            problem = exercise.judge(got, want)
-        answers.append((case, got))
+        problem, got = _judge_value(exercise, case, outcome.value)
+        if got is not _UNREAD:
+            answers.append((case, got))
         if problem:
-            wrong.append((case, got, problem))
-    right = len(cases) - len(wrong)
-    score = right / len(cases)
-    if not wrong:
+            wrong.append((case, None if got is _UNREAD else got, problem))
+    right = [all(c is not w[0] for w in wrong) for c in cases]
+    score = exercise.score(cases, right) if exercise.score else _score(cases, right)
+    if not wrong and not result.problem:
         decisive = sorted({c.label for c in cases if c.label != "random case"})
         extra = f", including {_and(decisive)}" if decisive else ""
         arms = {a for c in cases for a in c.args if isinstance(a, Arm)}
         where = f" on {len(arms)} arm geometries" if len(arms) > 1 else ""
         return Feedback(name, True, True, 1.0, f"right on all {len(cases)} cases{where}{extra}", len(cases))
-    case, got, problem = wrong[0]
-    want = exercise.expected(*copy.deepcopy(case.args))
+    head = _capital(result.problem) + ". " if result.problem else ""
+    first = next((w for w in wrong if w[2] != "not reached"), None)
+    if first is None:
+        message = head + f"{len(wrong)} of {len(cases)} cases not reached" + _printed(result) + "."
+        return Feedback(name, False, True, score, message, len(cases))
+    case, got, problem = first
+    shown = ""
+    if got is not None and exercise.validate is None:
+        shown = f" (got {_short(got)}, expected {_short(exercise.expected(*copy.deepcopy(case.args)))})"
+    message = (head + f"{len(wrong)} of {len(cases)} cases wrong. First: {case.label}, input {_short(case.args)}: "
+               f"{problem}{shown}.")
+    if exercise.score is None and sum(right) / len(cases) > DECISIVE_WEIGHT >= score:
+        message += " A decisive case is wrong, so the score is at most half."
     diagnosis = _diagnose(exercise, wrong, answers)
-    message = (f"{len(wrong)} of {len(cases)} cases wrong. First: {case.label}, input {_short(case.args)}: "
-               f"{problem}" + ("" if got is None or exercise.validate is not None
-                               else f" (got {_short(got)}, expected {_short(want)})") + ".")
     if diagnosis:
         message += " " + diagnosis
-    return Feedback(name, False, True, score, message, len(cases))
+    return Feedback(name, False, True, score, message + _printed(result), len(cases))
+
+
+_UNREAD = object()
+
+
+def _judge_value(exercise: Exercise, case: Case, raw):
+    """(what is wrong or None, the accepted value or _UNREAD)."""
+    try:
+        got = exercise.accept(raw)
+    except WrongType as error:
+        return f"it {error}", _UNREAD
+    except Exception as error:  # noqa: BLE001 - a value no accept rule foresaw: it is wrong, and says why
+        return f"it returned {_kind(raw)}, which cannot be read ({type(error).__name__})", _UNREAD
+    try:
+        want = exercise.expected(*copy.deepcopy(case.args))
+        if exercise.validate is not None:
+            problem = exercise.validate(got, want, *copy.deepcopy(case.args))
+        else:
+            problem = exercise.judge(got, want)
+    except Exception as error:  # noqa: BLE001 - a value the judge cannot compare: wrong, with the reason
+        return f"it returned {_kind(raw)}, which cannot be compared with the answer ({type(error).__name__})", got
+    return problem, got
+
+
+def _score(cases, right) -> float:
+    share = sum(right) / len(cases)
+    decisive_ok = all(r for c, r in zip(cases, right) if c.label != "random case")
+    return share if decisive_ok else min(share, DECISIVE_WEIGHT)
+
+
+def _capital(text: str) -> str:
+    return text[:1].upper() + text[1:] if text else text
+
+
+def _printed(result) -> str:
+    text = " ".join(result.printed.split())
+    return f" (it printed: {_clip(text, 120)!r})" if text else ""
 
 
 def _diagnose(exercise: Exercise, wrong, answers) -> str:
-    """The sentence of the known mistake that best explains the answers.
+    """The sentence of the known mistake that explains the answers, or nothing.
 
-    A candidate must reproduce the first five wrong answers; among those, the
-    one that reproduces the most (and at least 90 %) of up to 60 answers spread
-    over all the cases wins (so "tests only the ends" does not hide "samples 11
-    points", and a nearly right answer is not told it made a bigger mistake).
+    A mistake is named only when its prediction reproduces every answer on the
+    decisive cases (where mistakes differ from one another), every wrong answer
+    (up to 20, spread over them) and at least 95 % of up to 60 answers spread
+    over the other cases: an answer that makes a different mistake, which
+    agrees with this one here and there, is not told it made this one.
     """
-    first = [(case, got) for case, got, _ in wrong[:5] if got is not None]
-    if not first:
+    mistaken = [(case, got) for case, got, _ in wrong if got is not None]
+    if not mistaken:
         return ""
-    spread = answers[:: max(1, len(answers) // 60)][:60]
+    mistaken = mistaken[:: max(1, len(mistaken) // 20)][:20]
+    decisive = [(case, got) for case, got in answers if case.label != "random case"]
+    others = [(case, got) for case, got in answers if case.label == "random case"]
+    spread = others[:: max(1, len(others) // 60)][:60]
     best, best_count = None, -1
     for mistake in exercise.mistakes:
-        if not all(_predicts(mistake, case, got) for case, got in first):
+        if not all(_predicts(mistake, case, got) for case, got in mistaken + decisive):
             continue
         count = sum(_predicts(mistake, case, got) for case, got in spread)
-        if count > best_count and count >= 0.9 * len(spread):
+        if count > best_count and count >= 0.95 * len(spread):
             best, best_count = mistake, count
     return "Looks like " + best.sentence if best is not None else ""
 

@@ -7,6 +7,11 @@
 # says what is wrong when something is. Use the arm's own numbers: `arm.d1`, `arm.a2`,
 # `arm.a3`, `arm.d4`, and its limits `arm.q1_limits` (radians), `arm.q2_limits`,
 # `arm.q3_limits` (mm).
+#
+# The check runs your function in a process of its own, with numpy and Python's standard library
+# but not cylplan: the `arm` it receives carries its numbers (`arm.d1`, `arm.a2`, `arm.a3`,
+# `arm.d4`, `arm.q1_limits` … `arm.q4_limits`, `arm.limits`) and none of the library's methods.
+# Each exercise states the CPU time the check allows for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -14,7 +19,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise 1: forward kinematics, eq. (5) (2 points)
+# ## Exercise 1: forward kinematics, eq. (5) (2 points · the check allows 10 s of CPU time)
 # Return the end-effector point `[x, y, z]` in mm for the joints `q = [q1, q2, q3, q4]`
 # (q1, q4 in radians; q2, q3 in mm). Read it off the last column of eq. (1)'s T_4^0.
 
@@ -34,7 +39,7 @@ print(feedback)
 feedback.points(2)
 
 # %% [markdown]
-# ## Exercise 2: the exact inverse (3 points)
+# ## Exercise 2: the exact inverse (3 points · the check allows 10 s of CPU time)
 # §5-1 says the inverse kinematics is not possible. Show that it is: return
 # `[q1, q2, q3]` for a reachable point `p = [x, y, z]`. With L = d4 + q3, eq. (5) says
 # x² + y² = a2² + L², and [x, y] is the vector [a2, L] turned by q1. q1 must come out inside

@@ -4,6 +4,11 @@
 # Goes with `notebooks/02-workspace.ipynb` and `notebooks/05-virtual-goal.ipynb`. W is the set
 # of points the end effector reaches with every joint inside its limits. Each check runs on
 # three arm geometries, one of them with a q1 range wider than 180°.
+#
+# The check runs your function in a process of its own, with numpy and Python's standard library
+# but not cylplan: the `arm` it receives carries its numbers (`arm.d1`, `arm.a2`, `arm.a3`,
+# `arm.d4`, `arm.q1_limits` … `arm.q4_limits`, `arm.limits`) and none of the library's methods.
+# Each exercise states the CPU time the check allows for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -11,7 +16,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise 1: is a point in W? (2 points)
+# ## Exercise 1: is a point in W? (2 points · the check allows 10 s of CPU time)
 # Return `True` when the arm can put its end effector at `p`. Mind all three joint limits;
 # the edges of the q1 sector are not radial lines.
 
@@ -37,7 +42,7 @@ print(feedback)
 feedback.points(2)
 
 # %% [markdown]
-# ## Exercise 2: does a straight line stay in W? (3 points)
+# ## Exercise 2: does a straight line stay in W? (3 points · the check allows 10 s of CPU time)
 # Both ends `a` and `b` are in W. Return `True` when every point of the segment a→b is.
 # The paper samples t = 0, 0.1, …, 1 (eq. 15); a short chord through the core falls between
 # samples, and so does a graze, however dense the samples. The top view of the line has a

@@ -4,6 +4,11 @@
 # Goes with `notebooks/03-vectors.ipynb`. Points are arrays `[x, y, z]` in mm. The printed
 # field and the corrected one differ: write both, and see in the notebook why the printed
 # repel vector cannot steer.
+#
+# The check runs your function in a process of its own, with numpy and Python's standard library
+# but not cylplan: the `arm` it receives carries its numbers (`arm.d1`, `arm.a2`, `arm.a3`,
+# `arm.d4`, `arm.q1_limits` … `arm.q4_limits`, `arm.limits`) and none of the library's methods.
+# Each exercise states the CPU time the check allows for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -11,7 +16,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise 1: the attract vector, eq. (6) (1 point)
+# ## Exercise 1: the attract vector, eq. (6) (1 point · the check allows 10 s of CPU time)
 # The corrected field uses the *unit* vector from P_h toward P_g.
 
 # %% solution="attract"
@@ -28,7 +33,7 @@ print(feedback)
 feedback.points(1)
 
 # %% [markdown]
-# ## Exercise 2: the printed repel vector, eq. (7) gated by eq. (8) (1 point)
+# ## Exercise 2: the printed repel vector, eq. (7) gated by eq. (8) (1 point · the check allows 10 s of CPU time)
 # X_h − X_o, the vector from the contact point P_o to P_h, when D_a = |P_h P_o| ≤ ρ;
 # otherwise zero.
 
@@ -46,7 +51,7 @@ print(feedback)
 feedback.points(1)
 
 # %% [markdown]
-# ## Exercise 3: the corrected repel vector (2 points)
+# ## Exercise 3: the corrected repel vector (2 points · the check allows 10 s of CPU time)
 # Along the obstacle's outward unit normal at the contact point, weighted
 # k_rep·(ρ/D_a − 1) when D_a ≤ ρ, and zero beyond ρ.
 
@@ -65,7 +70,7 @@ print(feedback)
 feedback.points(2)
 
 # %% [markdown]
-# ## Exercise 4: the resultant and one step, eq. (10)–(11) (2 points)
+# ## Exercise 4: the resultant and one step, eq. (10)–(11) (2 points · the check allows 10 s of CPU time)
 # R is the unit attract vector plus every repel vector in `repels` (a list, maybe empty);
 # return the new end-effector point, α mm from P_h along R.
 

@@ -4,6 +4,11 @@
 # Goes with `notebooks/04-collisions.ipynb`. A cylinder is a tuple `(x, y, R, H)` in mm: it
 # stands on the floor z = 0 with its axis at (x, y), radius R and height H. "Grown by a
 # margin" means radius R + margin and height H + margin.
+#
+# The check runs your function in a process of its own, with numpy and Python's standard library
+# but not cylplan: the `arm` it receives carries its numbers (`arm.d1`, `arm.a2`, `arm.a3`,
+# `arm.d4`, `arm.q1_limits` … `arm.q4_limits`, `arm.limits`) and none of the library's methods.
+# Each exercise states the CPU time the check allows for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -11,7 +16,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise 1: the cone of eq. (22), corrected (2 points)
+# ## Exercise 1: the cone of eq. (22), corrected (2 points · the check allows 10 s of CPU time)
 # To save work the planner keeps only obstacles that might be in the way of the motion
 # P_h→P_g. Return `True` when the top-view angle between the motion and the direction to the
 # obstacle's axis, less the obstacle's angular radius asin((R + margin)/d), is at most γ_h
@@ -39,7 +44,7 @@ print(feedback)
 feedback.points(2)
 
 # %% [markdown]
-# ## Exercise 2: where the motion enters the grown cylinder (3 points)
+# ## Exercise 2: where the motion enters the grown cylinder (3 points · the check allows 10 s of CPU time)
 # Return `(entry point, outward unit normal)` for the first point of the segment P_h→P_g
 # inside the cylinder grown by `margin`, or `None` when the segment misses it. The motion
 # starts outside. The normal is horizontal on the side and [0, 0, 1] on the top.
@@ -86,7 +91,7 @@ print(feedback)
 feedback.points(3)
 
 # %% [markdown]
-# ## Exercise 3: the arm body at its real height (2 points)
+# ## Exercise 3: the arm body at its real height (2 points · the check allows 10 s of CPU time)
 # Return `True` when the arm at joints `q` touches the cylinder: the horizontal arm runs from
 # P_o2 = (a2·C1, a2·S1) to P_rh, the point above the end effector, at height d1 + q2
 # (that is z_h + a3), and the gripper drops a3 from P_rh down to P_h.
@@ -113,7 +118,7 @@ print(feedback)
 feedback.points(2)
 
 # %% [markdown]
-# ## Exercise 4: clear the arm with joint 2, eq. (21) (2 points)
+# ## Exercise 4: clear the arm with joint 2, eq. (21) (2 points · the check allows 10 s of CPU time)
 # The arm at `q` touches the cylinder. Return the smallest lift i·u (i = 1, 2, …) of q2 that
 # clears the whole body, keeping q2 within `arm.q2_limits`; `None` if no lift does.
 

@@ -8,6 +8,10 @@
 # `cylplan.virtual_goal.segment_in_workspace(arm, a, b)` and
 # `cylplan.collision.body_hits(arm, q, rows, 10, 10, 5)` (the arm at q against the obstacle
 # rows (x, y, R, H), grown by the planner's margins F = 10, F_z = 10, F_ee = 5 mm).
+#
+# The check runs your function in a process of its own, with numpy, Python's standard library and
+# exactly the library tools named above (the rest of cylplan is not there). It allows the CPU
+# time the exercise states for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -17,7 +21,7 @@ from cylplan import virtual_goal as vg
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise: find a proper virtual goal (4 points)
+# ## Exercise: find a proper virtual goal (4 points · the check allows 10 s of CPU time)
 # `cylinders` is a list of `cylplan.Cylinder` (with `.x`, `.y`, `.radius`, `.height`).
 # Return a proper V_g, or `None` if there is none. Search as eq. (25) does, from a point m on
 # the segment along lines toward the outer circle of W, but do better than the paper: move m

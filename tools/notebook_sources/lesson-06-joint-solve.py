@@ -4,6 +4,10 @@
 # Goes with `notebooks/06-joint-solve.ipynb`. The paper gets q1 along the path by adding up
 # eq. (28)'s angle between consecutive polar directions of P_h. Write it, with each increment
 # signed by the turn, and see (below the check) how far it drifts from the exact q1.
+#
+# The check runs your function in a process of its own, with numpy, Python's standard library and
+# the arm's own methods (`arm.ik`), but not the rest of cylplan. It allows the CPU time the
+# exercise states for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -11,7 +15,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise: q1 by eq. (28) (2 points)
+# ## Exercise: q1 by eq. (28) (2 points · the check allows 10 s of CPU time)
 # `points` is an (N, 3) array of end-effector points. Return N values of q1: the exact q1 of
 # the first point (`arm.ik(points[0])[0]`), then each next one the previous plus the signed
 # top-view angle from P_o1→P_h to P_o1→P_hnew (P_o1 is the base, the origin).

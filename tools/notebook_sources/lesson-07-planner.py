@@ -4,8 +4,12 @@
 # Goes with `notebooks/07-planner.ipynb`. Without its escape from local minima
 # (`escape=False`), the corrected field with its default parameters reaches only 2 of the 8
 # seeded hard scenes `cylplan.random_scene(seed, hard=True)` for the seeds below. Choose
-# parameters so that it reaches all 8: each plan is judged by `cylplan.verify`, and your score
-# is the share of scenes reached with a clean path.
+# parameters so that it reaches all 8: each plan is judged by `cylplan.verify`. Your score is the
+# share of the 6 scenes the defaults miss that your parameters reach with a clean path (so `{}`
+# scores 0), halved if they lose one of the 2 the defaults reach.
+#
+# The check runs `tune_planner` in a process of its own, without cylplan (return the parameters
+# you chose; the search belongs in the cells above), and plans the scenes itself.
 
 # %% locked=true grade_id="imports"
 import cylplan
@@ -24,7 +28,7 @@ result = cylplan.plan(scene, params=trial, seed=0)
 print(scene.name, result.status.value, "-", result.message)
 
 # %% [markdown]
-# ## Exercise: your parameters (4 points)
+# ## Exercise: your parameters (4 points · the check allows 10 s of CPU time)
 # Return a dict of `PlannerParams` fields, for example `{"rho": 60.0}`. Think about what
 # ends a plan as a local minimum, and how far an obstacle pushes.
 

@@ -4,6 +4,11 @@
 # Goes with `notebooks/08-real-mode.ipynb` and `cylplan/hardware/PROTOCOL.md`. Before a plan
 # is streamed to an arm, every motion is split so that no joint moves faster than its limit;
 # then each joint set travels as one framed line with a CRC-16.
+#
+# The check runs your function in a process of its own, with numpy and Python's standard library
+# but not cylplan: the `arm` it receives carries its numbers (`arm.d1`, `arm.a2`, `arm.a3`,
+# `arm.d4`, `arm.q1_limits` … `arm.q4_limits`, `arm.limits`) and none of the library's methods.
+# Each exercise states the CPU time the check allows for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -11,7 +16,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise 1: resample a plan to the joint speed limits (2 points)
+# ## Exercise 1: resample a plan to the joint speed limits (2 points · the check allows 10 s of CPU time)
 # `joints` is (N, 4); `max_speed` gives each joint's limit per second (rad/s, mm/s, mm/s,
 # rad/s); one set is sent every 1/`rate_hz` seconds. Return joint sets that visit every planned
 # set in order, on the straight joint-space lines between them, with no joint moving more than
@@ -36,7 +41,7 @@ print(feedback)
 feedback.points(2)
 
 # %% [markdown]
-# ## Exercise 2: one frame (2 points)
+# ## Exercise 2: one frame (2 points · the check allows 10 s of CPU time)
 # Return the frame `$<seq>,<KIND>,<field>,…*<CRC>` followed by a newline, as bytes: the CRC is
 # CRC-16/CCITT-FALSE (polynomial 0x1021, initial value 0xFFFF, no reflection, no final XOR) of
 # the bytes between `$` and `*`, written as four upper-case hex digits.
