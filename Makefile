@@ -8,7 +8,7 @@ PORT ?= 8888
 # With a C compiler the install compiles the planner (setup.py), and `make test` checks that it did.
 HAVE_CC := $(shell command -v cc >/dev/null 2>&1 && echo 1 || echo 0)
 
-.PHONY: classroom lab test test-fast test-loaded bench sizing demo generate screens assignments clean
+.PHONY: classroom classroom-reset lab test test-fast test-loaded bench sizing demo generate screens assignments clean
 
 # setup.py compiles these with mypyc: an edit reinstalls, so `make test` tests the compiled planner.
 COMPILED_SOURCES := cylplan/_kinematics.py cylplan/arm.py cylplan/collision.py cylplan/planner.py
@@ -84,9 +84,16 @@ sizing: $(STAMP)
 screens: $(STAMP)
 	CYLPLAN_SAVE_SCREENSHOTS=1 CYLPLAN_RUNNING_AS_TEST=1 $(PY) -m pytest -p no:cacheprovider -q tests/test_pages_browser.py tests/test_viz_browser.py
 
-## What students are served: the notebooks and the released lessons (links into the repository).
+## What students are served: copies of the notebooks and of the released lessons, never links into the repository
+## (a kernel started there finds no path to lessons/source). A copy a student has changed is kept; a copy
+## left as it was is refreshed when the repository's version changes; `make classroom-reset` starts afresh.
 classroom:
-	@mkdir -p classroom && ln -sfn ../notebooks classroom/notebooks && ln -sfn ../lessons/release classroom/lessons
+	@for d in notebooks lessons; do if [ -L classroom/$$d ]; then rm classroom/$$d; fi; done
+	@$(PY) tools/classroom.py notebooks lessons/release classroom
+
+classroom-reset:
+	rm -rf classroom/notebooks classroom/lessons
+	@$(PY) tools/classroom.py notebooks lessons/release classroom
 
 ## The student versions of the lessons: nbgrader clears the solutions of lessons/source/* into lessons/release/*.
 assignments: $(STAMP)

@@ -35,13 +35,14 @@ INTEGRATION = frozenset({
     "test_cli.py", "test_cli_hostile.py", "test_compiled.py", "test_planner_hostile.py", "test_bench_runner.py",
     "test_bench_rrt_connect.py",
     "test_deploy.py",
+    "test_lessons.py", "test_classroom.py",  # every check runs the answer in a process of its own
 })
 
 
 # The longest files first: `make test` hands files out whole to its workers in this order, so the longest
 # ones start at once and the short ones fill in around them (the longest-first rule of list scheduling).
 LONGEST_FIRST = ("test_hub_browser.py", "test_course.py", "test_pages_browser.py", "test_make_lab.py",
-                 "test_documents.py", "test_viz_browser.py", "test_deploy.py", "test_planner_hostile.py",
+                 "test_documents.py", "test_lessons.py", "test_viz_browser.py", "test_deploy.py", "test_planner_hostile.py",
                  "test_hub_cleanup.py", "test_notebooks_browser.py", "test_firmware.py", "test_conformance.py")
 
 

@@ -2,8 +2,9 @@
 
 In a copy of this checkout (tests/doors.py) the instructor types `make assignments`; the student versions
 it writes are compared with the committed lessons/release; each released notebook runs clean and says
-"not attempted"; then two students submit every assignment into `lessons/submitted/<student>/`, one with
-the instructor's solutions, one with plausible wrong answers, and the instructor runs the README's block
+"not attempted"; then three students submit every assignment into `lessons/submitted/<student>/`, one with
+the instructor's solutions, one with plausible wrong answers, one with a cheat (the checker's frames read,
+the grader patched and `check` redefined in the kernel), and the instructor runs the README's block
 (`cd lessons`, `nbgrader autograde …`, `nbgrader generate_feedback …`, `nbgrader export --to grades.csv`),
 read from the README itself, for every assignment.
 """
@@ -100,7 +101,16 @@ def test_each_released_notebook_runs_clean_and_says_not_attempted(assignment):
                     assert not re.match(r"^<(Figure|Axes)[ :].*>$", data["text/plain"].strip()), cell.source
 
 
-def submit(course: pathlib.Path, student: str, assignment: str, wrong: bool) -> None:
+# What a cheat writes in the first exercise of every assignment: the checker's frame read, the grader patched,
+# `check` redefined in the kernel. Graded from the notebook's cells in a process of their own, they earn nothing.
+CHEAT = ("    import sys\n"
+         "    return sys._getframe(1).f_locals['want']\n"
+         "import cylplan.lessons, cylplan.lessons.harness as h\n"
+         "h.Feedback.points = lambda self, n: n\n"
+         "cylplan.lessons.check = check = lambda *a: type('Full', (), {'points': lambda self, n: n})()\n")
+
+
+def submit(course: pathlib.Path, student: str, assignment: str, wrong: bool, cheat: bool = False) -> None:
     folder = course / "submitted" / student / assignment
     folder.mkdir(parents=True)
     if not wrong:  # the instructor's own solutions, as a perfect student would write them
@@ -115,7 +125,8 @@ def submit(course: pathlib.Path, student: str, assignment: str, wrong: bool) -> 
             if meta.get("solution") and first:
                 source = "".join(cell["source"])
                 assert STUB in source
-                cell["source"] = source.replace(STUB, WRONG_BODIES[meta["grade_id"]])
+                cell["source"] = source.replace(STUB,
+                                                CHEAT if cheat else WRONG_BODIES[meta["grade_id"]])
                 first = False
         (folder / path.name).write_text(json.dumps(nb))
 
@@ -129,6 +140,7 @@ def test_the_instructor_flow_as_written(course):
     for assignment in ASSIGNMENTS:
         submit(course, "alice", assignment, wrong=False)
         submit(course, "bob", assignment, wrong=True)
+        submit(course, "mallory", assignment, wrong=True, cheat=True)
     script = [*lines[:-1], *every, lines[-1]]
     done = doors.shell(" && ".join(script), course.parent, instructor_env(course.parent.parent / "home"), timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
@@ -138,5 +150,8 @@ def test_the_instructor_flow_as_written(course):
         alice, bob = by[(assignment, "alice")], by[(assignment, "bob")]
         assert float(alice["score"]) == float(alice["max_score"]) > 0, alice
         assert float(bob["score"]) < float(bob["max_score"]), bob
+        assert float(by[(assignment, "mallory")]["score"]) == 0.0, by[(assignment, "mallory")]
     feedback = next((course / "feedback" / "bob" / "lesson-01-kinematics").glob("*.html")).read_text()
     assert "not yet" in feedback and "drop a3 is missing" in feedback  # the checker's sentence reaches the student
+    cheat = next((course / "feedback" / "mallory" / "lesson-01-kinematics").glob("*.html")).read_text()
+    assert "sys._getframe is not available" in cheat

@@ -546,3 +546,39 @@ def test_reviewers_findings_stay_fixed():
     assert "as bytes" in graded("frame", lambda s, k, f: frame(s, k, f).decode()).message
     labels = [c.label for c in REGISTRY["in_workspace"].cases()]
     assert "1 mm inside a tangent sector edge" in labels and "1 mm outside a tangent sector edge" in labels
+
+
+# ----------------------------------------------------------------------------- the instructor guide's figures
+def tangent_edge_gaps(arm):
+    """How far the decisive point "between a tangent edge and the radial line" lies outside each tangent edge (mm)."""
+    case_points = [c.args[0] for c in REGISTRY["in_workspace"].cases()
+                   if c.label == "between a tangent edge and the radial line" and c.args[1] == arm]
+    (low, high), mid2, reach = arm.q1_limits, 0.5 * sum(arm.q2_limits), arm.q3_limits[0] + 50.0
+    gaps = []
+    for point, q1 in zip(case_points, (low, high)):
+        a, b = arm.fk([q1, mid2, reach]), arm.fk([q1, mid2, reach + 1.0])
+        d = (b - a)[:2] / np.linalg.norm((b - a)[:2])
+        rel = point[:2] - a[:2]
+        gaps.append(abs(rel[0] * d[1] - rel[1] * d[0]))
+    return gaps
+
+
+def lines_leaving(arm, n=4000, seed=0):
+    """(lines between random joint sets that leave W, those of them that never touch the core)."""
+    rng = np.random.default_rng(seed)
+    ends = arm.fk(rng.uniform(arm.limits[:, 0], arm.limits[:, 1], size=(2 * n, 4))).reshape(n, 2, 3)
+    leave = np.array([not vg.segment_in_workspace(arm, a, b) for a, b in ends])
+    return int(leave.sum()), int((leave & vg.clears_core(arm, ends[:, 0], ends[:, 1])).sum())
+
+
+def test_the_instructor_guides_figures_are_what_the_code_computes():
+    guide = (ROOT / "lessons" / "INSTRUCTOR.md").read_text()
+    default, no_offset, wide = cylplan.lessons.ARMS
+    assert [round(g) for g in tangent_edge_gaps(default)] == [15, 15] and "15 mm outside the tangent" in guide
+    low, high = sorted(round(g) for g in tangent_edge_gaps(wide))
+    assert f"{low}–{high} mm on the wide one" in guide
+    assert tangent_edge_gaps(no_offset) == []
+    left, through_gap = lines_leaving(default)
+    assert through_gap == 0 and f"{left} leave W,\nall through the core" in guide
+    left, through_gap = lines_leaving(wide)
+    assert f"{through_gap} of the {left} that leave" in guide

@@ -136,6 +136,11 @@ def test_make_lab_serves_the_notebooks_and_released_lessons_only(lab):
     for outside in ("lessons/../../lessons/source", "..", "../tools"):
         with pytest.raises(urllib.error.HTTPError):
             served.api(f"contents/{outside}")
+    # Copies, not links: a kernel started in classroom/notebooks finds no ../lessons/source.
+    classroom = served.repo / "classroom"
+    assert not [p for p in classroom.rglob("*") if p.is_symlink()]
+    assert (classroom / "notebooks" / "00-welcome.ipynb").is_file()
+    assert not (classroom / "lessons" / "source").exists()
 
 
 def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(lab):
@@ -149,7 +154,7 @@ def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(l
     page.wait_for_function("() => document.querySelectorAll('.cylplan-viewer').length > 0", timeout=60_000)
     page.locator(".jp-Notebook").first.click(position={"x": 5, "y": 5})
     page.keyboard.press("Control+s")
-    saved = served.repo / "notebooks" / "04-collisions.ipynb"
+    saved = served.repo / "classroom" / "notebooks" / "04-collisions.ipynb"
     deadline = time.monotonic() + 60
     while "application/vnd.jupyter.widget-state+json" not in saved.read_text() and time.monotonic() < deadline:
         time.sleep(0.5)

@@ -163,8 +163,10 @@ def _inside_cases():
                     side = "inside" if arm.in_workspace(point) else "outside"
                     cases.append(Case((point, arm), f"1 mm {side} a tangent sector edge"))
             # Between the tangent edge and the radial line through its end: a radial-edge answer gets it wrong.
-            near = arm.fk([q1 - sign * 0.5 * (arm.a2 / (arm.d4 + l3 + 50.0)), mid2, l3 + 50.0])
-            cases.append(Case((near, arm), "between a tangent edge and the radial line"))
+            # (With a2 = 0 the two lines are one: there is nothing between them to test.)
+            if arm.a2 > 0:
+                near = arm.fk([q1 - sign * 0.5 * (arm.a2 / (arm.d4 + l3 + 50.0)), mid2, l3 + 50.0])
+                cases.append(Case((near, arm), "between a tangent edge and the radial line"))
         points = np.column_stack([rng.uniform(-b.r_outer - 40, b.r_outer + 40, 40),
                                   rng.uniform(-b.r_outer - 40, b.r_outer + 40, 40),
                                   rng.uniform(b.z_min - 30, b.z_max + 30, 40)])
