@@ -40,7 +40,7 @@ WRONG_BODIES = {
     "cone_keeps": "    return True if np.hypot(cylinder[0] - p_h[0], cylinder[1] - p_h[1]) < 50 else False",
     "virtual_goal": "    return 0.5 * (np.asarray(p_h) + np.asarray(p_g))",
     "q1_by_eq28": "    return np.zeros(len(points))",
-    "tune_planner": "    return {'rho': 40.0}",
+    "stall_step": "    return len(distances) - 1 if len(distances) > window else None",
     "resample": "    return np.asarray(joints, dtype=float)",
 }
 

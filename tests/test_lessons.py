@@ -286,6 +286,33 @@ WRONG = {
         (lambda pts, arm: np.degrees(SOLUTIONS["q1_by_eq28"](pts, arm)), ""),
         (lambda pts, arm: arm.ik(np.asarray(pts), check=False)[:, 0], "exact ik"),
     ],
+    "step_size": [
+        (lambda g, c, d, rho, n, f: min(n if any(x <= rho for x in c) else f, d), "as printed"),
+        (lambda g, c, d, rho, n, f: min(n if g < rho or any(x < rho for x in c) else f, d), "strict"),
+        (lambda g, c, d, rho, n, f: n if g <= rho or any(x <= rho for x in c) else f, "overshoots"),
+        (lambda g, c, d, rho, n, f: min(n if g <= rho else f, d), ""),
+    ],
+    "rank_by_eq23": [
+        (lambda h, g, pts: [int(i) for i in np.argsort([np.linalg.norm(np.asarray(p) - h) for p in pts])],
+         "straight-line distance"),
+        (lambda h, g, pts: SOLUTIONS["rank_by_eq23"](h, g, pts)[::-1], "reversed"),
+        (lambda h, g, pts: list(range(len(pts))), ""),
+    ],
+    "q2_q3_by_eq30": [
+        (lambda p, q1, arm: np.array([p[2] + arm.a3 - arm.d1, (p[1] - arm.d4 * np.cos(q1) - arm.a2 * np.sin(q1))
+                                      / np.cos(q1)]), "first formula"),
+        (lambda p, q1, arm: np.array([p[2] + arm.a3 - arm.d1, (p[0] + arm.d4 * np.sin(q1) - arm.a2 * np.cos(q1))
+                                      / -np.sin(q1)]), "second formula"),
+        (lambda p, q1, arm: SOLUTIONS["q2_q3_by_eq30"](p, q1, arm) - [arm.a3, 0.0], "gripper's drop"),
+        (lambda p, q1, arm: np.array([p[2] + arm.a3 - arm.d1, np.hypot(p[0], p[1]) - arm.d4]), ""),
+    ],
+    "stall_step": [
+        (lambda d, w, a: next((k for k in range(w, len(d)) if all(d[j] >= d[j - 1] - 0.5 * a
+                                                                  for j in range(k - w + 1, k + 1))), None),
+         "previous step"),
+        (lambda d, w, a: SOLUTIONS["stall_step"](d, w, 0.0), "creeping"),
+        (lambda d, w, a: SOLUTIONS["stall_step"](d, w + 1, a), "off by one"),
+    ],
     "tune_planner": [
         (lambda: {}, "random-hard"),
         (lambda: {"rho": 40.0}, "random-hard"),
@@ -537,7 +564,7 @@ def test_autograde_grades_each_check_from_the_cells_in_its_own_process(monkeypat
 def test_every_exercise_states_its_time_limit_in_its_prompt():
     for name, exercise in REGISTRY.items():
         source = (ROOT / "tools" / "notebook_sources" / f"{exercise.lesson}.py").read_text()
-        headings = re.findall(r"^# ## Exercise.*$", source, flags=re.M)
+        headings = re.findall(r"^# ## (?:Exercise|Warm-up).*$", source, flags=re.M)
         assert headings and all(f"{exercise.time_limit:g} s of CPU time" in h for h in headings), (name, headings)
 
 

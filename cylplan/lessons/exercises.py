@@ -981,6 +981,212 @@ FRAME = Exercise(
     ))
 
 
-ALL = (FK, IK, IN_WORKSPACE, LINE_IN_WORKSPACE, ATTRACT, REPEL_PRINTED, REPEL_CORRECTED, FIELD_STEP, CONE_KEEPS,
-       SEGMENT_ENTRY, ARM_HITS, Q2_ESCAPE, VIRTUAL_GOAL, Q1_BY_EQ28, CAPSTONE, RESAMPLE, FRAME)
+
+# ================================================================= the steps between: eq. (12), (23), (29)-(30), stalls
+def _alpha_reference(gap, contacts, d_goal, rho, alpha_near, alpha_far):
+    """Corrected eq. (12) (errata item 11): alpha_near when the nearest obstacle or a contact is within rho;
+    never a step past the goal."""
+    near = gap <= rho or any(d <= rho for d in contacts)
+    return min(alpha_near if near else alpha_far, d_goal)
+
+
+def _alpha_cases():
+    rng = _rng("step_size")
+    rho, near, far = 60.0, 2.0, 12.0
+    cases = [Case((60.0, [], 500.0, rho, near, far), "the nearest obstacle exactly rho away"),
+             Case((200.0, [60.0], 500.0, rho, near, far), "a contact exactly rho ahead"),
+             Case((25.0, [], 500.0, rho, near, far), "an obstacle beside the path, no contact ahead"),
+             Case((200.0, [300.0, 40.0], 500.0, rho, near, far), "the second contact within rho"),
+             Case((200.0, [], 7.5, rho, near, far), "the goal nearer than a step"),
+             Case((30.0, [10.0], 1.0, rho, near, far), "the goal nearer than a small step")]
+    for _ in range(44):
+        gap = float(rng.uniform(0, 250))
+        contacts = [float(v) for v in rng.uniform(0, 400, int(rng.integers(0, 3)))]
+        d_goal = float(rng.choice([rng.uniform(0, 20), rng.uniform(20, 800)]))
+        rho_k = float(rng.choice([40.0, 60.0, 100.0]))
+        near_k = float(rng.choice([0.2, 2.0]))
+        cases.append(Case((gap, contacts, d_goal, rho_k, near_k, near_k * 6.0)))
+    return cases
+
+
+STEP_SIZE = Exercise(
+    name="step_size", lesson="lesson-03-vectors", title="the step size, eq. (12), as the corrected field uses it",
+    signature="step_size(gap, contacts, d_goal, rho, alpha_near, alpha_far) -> alpha in mm",
+    cases=_alpha_cases, expected=_alpha_reference, judge=close(1e-12, " mm"),
+    accept=scalar_or_none("the step size in mm"),
+    mistakes=(
+        Mistake("this is eq. (12) as printed: it switches on the contacts D_a ahead only, so an obstacle beside "
+                "the path is passed at full step; the text says the nearest obstacle, and both count.",
+                lambda g, c, d, rho, n, f: min(n if any(x <= rho for x in c) else f, d)),
+        Mistake("the switch is strict (< ρ): at exactly ρ the step must already be the small one.",
+                lambda g, c, d, rho, n, f: min(n if g < rho or any(x < rho for x in c) else f, d)),
+        Mistake("the last step overshoots: when the goal is nearer than a step, the step is the distance to it.",
+                lambda g, c, d, rho, n, f: n if g <= rho or any(x <= rho for x in c) else f),
+        Mistake("alpha_near and alpha_far are swapped: the small step is for near an obstacle.",
+                lambda g, c, d, rho, n, f: min(f if g <= rho or any(x <= rho for x in c) else n, d)),
+    ))
+
+
+def _rank_reference(p_h, p_g, points):
+    t = [float(collision.projection_t(p_h, p_g, p)) for p in points]
+    return [int(i) for i in np.argsort(t, kind="stable")]
+
+
+def _rank_cases():
+    rng = _rng("rank_by_eq23")
+    p_h, p_g = np.array([-400.0, -200.0, 300.0]), np.array([-300.0, 300.0, 420.0])
+    # Beside the start but far along the motion, against ahead on the line but further away in a straight line.
+    beside = p_h + 0.9 * (p_g - p_h) + np.array([260.0, 0.0, -300.0])
+    ahead = p_h + 0.5 * (p_g - p_h)
+    cases = [Case((p_h, p_g, [beside, ahead]), "the nearest obstacle is not the first along the motion"),
+             Case((np.array([0.0, 300, 250]), np.array([0.0, 300, 600]), [np.array([50.0, 320, 0]),
+                                                                          np.array([-40.0, 310, 0])]),
+                  "a vertical motion: the base points are both behind it")]
+    for _ in range(40):
+        a, b = rng.uniform([-600, -500, 190], [0, 500, 620], size=(2, 3))
+        t = rng.permutation(np.linspace(0.05, 0.95, int(rng.integers(2, 6))))
+        side = rng.normal(0, 150, (len(t), 3))
+        side[:, 2] = 0.0
+        points = [a + k * (b - a) + s for k, s in zip(t, side)]
+        for point in points:
+            point[2] = 0.0  # P_ro: the obstacle's reference point on the floor, as the paper takes it
+        cases.append(Case((a, b, points)))
+    return cases
+
+
+def _ranking(value):
+    try:
+        order = [int(v) for v in value]
+    except (TypeError, ValueError):
+        raise WrongType(f"returned {_kind_of(value)}; it should return a list of the obstacles' indices") from None
+    return order
+
+
+def _kind_of(value) -> str:
+    return "None" if value is None else type(value).__name__
+
+
+RANK_BY_EQ23 = Exercise(
+    name="rank_by_eq23", lesson="lesson-04-collisions", title="which detected obstacle comes first, eq. (23)",
+    signature="rank_by_eq23(p_h, p_g, points) -> the indices of the reference points P_ro, first along the motion "
+              "first",
+    cases=_rank_cases, expected=_rank_reference, accept=_ranking,
+    judge=lambda got, want: None if list(got) == list(want) else f"the order along the motion is {want}",
+    mistakes=(
+        Mistake("the obstacles are ranked by their straight-line distance from P_h: eq. (23) ranks them by how far "
+                "along the motion P_h→P_g their projection falls.",
+                lambda h, g, pts: [int(i) for i in np.argsort([np.linalg.norm(np.asarray(p) - h) for p in pts],
+                                                              kind="stable")]),
+        Mistake("the order is reversed: the first along the motion has the smallest projection.",
+                lambda h, g, pts: _rank_reference(h, g, pts)[::-1]),
+    ))
+
+
+def _eq30_reference(p, q1, arm):
+    q = arm.ik(np.asarray(p, dtype=float), check=False)
+    return np.array([q[1], q[2]])
+
+
+def _eq30_cases():
+    rng = _rng("q2_q3_by_eq30")
+    cases = []
+    for arm in ARMS:
+        mid2, mid3 = 0.5 * sum(arm.q2_limits), 0.5 * sum(arm.q3_limits)
+        for q1, label in ((math.pi / 2, "q1 = 90° exactly: cos q1 is 6e-17, not 0"),
+                          (math.radians(89.99), "q1 = 89.99°"), (0.0, "q1 = 0: sin q1 is 0"),
+                          (math.pi, "q1 = 180°"), (math.radians(0.01), "q1 = 0.01°"),
+                          (math.radians(135.0), "q1 = 135°")):
+            low, high = arm.q1_limits
+            if low <= q1 <= high:
+                cases.append(Case((arm.fk([q1, mid2, mid3]), q1, arm), label))
+        for q in _joints(arm, rng, 25):
+            cases.append(Case((arm.fk(q), float(q[0]), arm)))
+    return cases
+
+
+def _eq30_first(p, q1, arm):
+    """q3 by the first formula of eq. (30) only."""
+    return np.array([p[2] + arm.a3 - arm.d1, (p[1] - arm.d4 * math.cos(q1) - arm.a2 * math.sin(q1)) / math.cos(q1)])
+
+
+def _eq30_second(p, q1, arm):
+    return np.array([p[2] + arm.a3 - arm.d1, (p[0] + arm.d4 * math.sin(q1) - arm.a2 * math.cos(q1)) / -math.sin(q1)])
+
+
+def _finite_or_wrong(what: str):
+    inner = vector(2, what)
+
+    def accept(value):
+        try:
+            return inner(value)
+        except WrongType as error:
+            if "not finite" in str(error):
+                raise WrongType(f"{error}: a division by (nearly) zero?") from None
+            raise
+    return accept
+
+
+Q2_Q3_BY_EQ30 = Exercise(
+    name="q2_q3_by_eq30", lesson="lesson-06-joint-solve", title="q2 and q3 by eq. (29)–(30), and their singularities",
+    signature="q2_q3_by_eq30(p, q1, arm) -> [q2, q3] in mm, for the end-effector point p and its q1",
+    cases=_eq30_cases, expected=_eq30_reference, judge=close(1e-6, " mm"), accept=_finite_or_wrong("[q2, q3] in mm"),
+    mistakes=(
+        Mistake("q3 always comes from the first formula of eq. (30), which divides by cos q1: near q1 = 90° it "
+                "blows up (and cos(π/2) is 6e-17 in floating point, not 0, so switching only on an exact zero, as "
+                "the paper suggests, never switches). Use the second formula where |cos q1| < |sin q1| (errata "
+                "item 27).", _eq30_first),
+        Mistake("q3 always comes from the second formula of eq. (30), which divides by sin q1: near 0° and 180° "
+                "it blows up. Use the first where |sin q1| < |cos q1|.", _eq30_second),
+        Mistake("q2 misses the gripper's drop: eq. (29) is q2 = z + a3 − d1.",
+                lambda p, q1, arm: _eq30_reference(p, q1, arm) - [arm.a3, 0.0]),
+    ))
+
+
+def _stall_reference(distances, window, alpha_near):
+    best, since = float(distances[0]), 0
+    for k, d in enumerate(distances[1:], start=1):
+        if d < best - 0.5 * alpha_near:
+            best, since = float(d), 0
+        else:
+            since += 1
+        if since >= window:
+            return k
+    return None
+
+
+def _stall_cases():
+    rng = _rng("stall_step")
+    cases = [Case(([100.0 - 0.4 * k for k in range(60)], 10, 2.0), "creeping 0.4 mm a step: less than α_near/2"),
+             Case(([100.0, 99.0] * 30, 10, 2.0), "oscillating: closer than the last step every other step"),
+             Case(([100.0 - 1.5 * k for k in range(40)], 10, 2.0), "steady progress, 1.5 mm a step"),
+             Case(([50.0] * 10, 10, 2.0), "ten steps without progress: one short of a window of 10"),
+             Case(([50.0] * 11, 10, 2.0), "a window of 10 met exactly")]
+    for _ in range(40):
+        n = int(rng.integers(20, 120))
+        d = 300.0 - np.cumsum(rng.choice([-1.0, 1.0], n) * rng.uniform(0, 3, n) + rng.uniform(-0.3, 1.5))
+        cases.append(Case(([float(v) for v in d], int(rng.integers(5, 30)), float(rng.choice([0.2, 2.0])))))
+    return cases
+
+
+STALL_STEP = Exercise(
+    name="stall_step", lesson="lesson-07-planner", title="when the field has stalled (§6: the escape's trigger)",
+    signature="stall_step(distances, window, alpha_near) -> the step at which the field counts as stalled, or None",
+    cases=_stall_cases, expected=_stall_reference,
+    judge=lambda got, want: None if got == want else (f"it stalls at step {want}" if want is not None else
+                                                      "it never stalls: every window has progress"),
+    accept=scalar_or_none("a step number, or None"),
+    mistakes=(
+        Mistake("progress is measured against the previous step, not the best so far: an oscillating field then "
+                "never stalls.",
+                lambda d, w, a: next((k for k in range(w, len(d)) if all(d[j] >= d[j - 1] - 0.5 * a
+                                                                          for j in range(k - w + 1, k + 1))), None)),
+        Mistake("any improvement resets the count: a field creeping by less than α_near/2 a step is stuck too.",
+                lambda d, w, a: _stall_reference(d, w, 0.0)),
+        Mistake("the count is off by one: the field is stalled once `window` steps in a row bring no progress.",
+                lambda d, w, a: _stall_reference(d, w + 1, a)),
+    ))
+
+ALL = (FK, IK, IN_WORKSPACE, LINE_IN_WORKSPACE, ATTRACT, REPEL_PRINTED, REPEL_CORRECTED, FIELD_STEP, STEP_SIZE,
+       CONE_KEEPS, SEGMENT_ENTRY, ARM_HITS, Q2_ESCAPE, RANK_BY_EQ23, VIRTUAL_GOAL, Q1_BY_EQ28, Q2_Q3_BY_EQ30,
+       STALL_STEP, CAPSTONE, RESAMPLE, FRAME)
 REGISTRY = {e.name: e for e in ALL}

@@ -16,7 +16,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise 1: the attract vector, eq. (6) (1 point · the check allows 10 s of CPU time)
+# ## Warm-up 1: the attract vector, eq. (6) (0.5 points · the check allows 10 s of CPU time)
 # The corrected field uses the *unit* vector from P_h toward P_g.
 
 # %% solution="attract"
@@ -27,13 +27,13 @@ def attract(p_h, p_g):
     ### END SOLUTION
 
 
-# %% check="attract" points=1
+# %% check="attract" points=0.5
 feedback = check("attract", attract)
 print(feedback)
-feedback.points(1)
+feedback.points(0.5)
 
 # %% [markdown]
-# ## Exercise 2: the printed repel vector, eq. (7) gated by eq. (8) (1 point · the check allows 10 s of CPU time)
+# ## Warm-up 2: the printed repel vector, eq. (7) gated by eq. (8) (0.5 points · the check allows 10 s of CPU time)
 # X_h − X_o, the vector from the contact point P_o to P_h, when D_a = |P_h P_o| ≤ ρ;
 # otherwise zero.
 
@@ -45,13 +45,13 @@ def repel_printed(p_h, p_o, rho):
     ### END SOLUTION
 
 
-# %% check="repel_printed" points=1
+# %% check="repel_printed" points=0.5
 feedback = check("repel_printed", repel_printed)
 print(feedback)
-feedback.points(1)
+feedback.points(0.5)
 
 # %% [markdown]
-# ## Exercise 3: the corrected repel vector (2 points · the check allows 10 s of CPU time)
+# ## Warm-up 3: the corrected repel vector (0.5 points · the check allows 10 s of CPU time)
 # Along the obstacle's outward unit normal at the contact point, weighted
 # k_rep·(ρ/D_a − 1) when D_a ≤ ρ, and zero beyond ρ.
 
@@ -64,13 +64,13 @@ def repel_corrected(normal, d_a, rho, k_rep):
     ### END SOLUTION
 
 
-# %% check="repel_corrected" points=2
+# %% check="repel_corrected" points=0.5
 feedback = check("repel_corrected", repel_corrected)
 print(feedback)
-feedback.points(2)
+feedback.points(0.5)
 
 # %% [markdown]
-# ## Exercise 4: the resultant and one step, eq. (10)–(11) (2 points · the check allows 10 s of CPU time)
+# ## Warm-up 4: the resultant and one step, eq. (10)–(11) (0.5 points · the check allows 10 s of CPU time)
 # R is the unit attract vector plus every repel vector in `repels` (a list, maybe empty);
 # return the new end-effector point, α mm from P_h along R.
 
@@ -82,7 +82,29 @@ def field_step(p_h, p_g, repels, alpha):
     ### END SOLUTION
 
 
-# %% check="field_step" points=2
+# %% check="field_step" points=0.5
 feedback = check("field_step", field_step)
+print(feedback)
+feedback.points(0.5)
+
+# %% [markdown]
+# ## Exercise 5: the step size, eq. (12), corrected (2 points · the check allows 10 s of CPU time)
+# Eq. (12) takes the small step α_near within ρ and the large one α_far elsewhere, but switches
+# on D_a, the contact distance along the motion, while its text says "the nearest obstacle"
+# (errata item 11). Take the small step when *either* the nearest obstacle's surface (`gap`, mm)
+# or any contact ahead (`contacts`, a list of D_a in mm, maybe empty) is within ρ (≤ ρ). And
+# never step past the goal: when the goal is `d_goal` mm away and nearer than the step, the step
+# is `d_goal`.
+
+# %% solution="step_size"
+def step_size(gap, contacts, d_goal, rho, alpha_near, alpha_far):
+    ### BEGIN SOLUTION
+    near = gap <= rho or any(d <= rho for d in contacts)
+    return min(alpha_near if near else alpha_far, d_goal)
+    ### END SOLUTION
+
+
+# %% check="step_size" points=2
+feedback = check("step_size", step_size)
 print(feedback)
 feedback.points(2)

@@ -140,3 +140,26 @@ def q2_escape(q, arm, cylinder, u):
 feedback = check("q2_escape", q2_escape)
 print(feedback)
 feedback.points(2)
+
+# %% [markdown]
+# ## Exercise 5: which obstacle comes first, eq. (23) (2 points · the check allows 10 s of CPU time)
+# When the motion P_h→P_g meets several obstacles, the paper handles the first along the motion:
+# eq. (23) projects P_h→P_ro, the vector to each obstacle's reference point, on P_h→P_g. Return
+# the indices of `points` (the reference points P_ro) in the order their projections fall along
+# the motion, the first first. (Eq. 23 divides by |P_h→P_g|², so it gives the segment parameter t,
+# not a length; the order is the same, errata item 18.) The nearest obstacle in a straight line
+# is not always the first along the motion.
+
+# %% solution="rank_by_eq23"
+def rank_by_eq23(p_h, p_g, points):
+    ### BEGIN SOLUTION
+    p_h, v = np.asarray(p_h, dtype=float), np.asarray(p_g, dtype=float) - np.asarray(p_h, dtype=float)
+    t = [(np.asarray(p, dtype=float) - p_h) @ v / (v @ v) for p in points]
+    return [int(i) for i in np.argsort(t, kind="stable")]
+    ### END SOLUTION
+
+
+# %% check="rank_by_eq23" points=2
+feedback = check("rank_by_eq23", rank_by_eq23)
+print(feedback)
+feedback.points(2)

@@ -5,9 +5,10 @@
 # eq. (28)'s angle between consecutive polar directions of P_h. Write it, with each increment
 # signed by the turn, and see (below the check) how far it drifts from the exact q1.
 #
-# The check runs your function in a process of its own, with numpy, Python's standard library and
-# the arm's own methods (`arm.ik`), but not the rest of cylplan. It allows the CPU time the
-# exercise states for all its cases together.
+# The check runs your function in a process of its own, with numpy and Python's standard library
+# but not cylplan. In exercise 1 the `arm` keeps its own methods (`arm.ik`); in exercise 2, which
+# replaces them, it carries only its numbers (`arm.d1`, `arm.a2`, `arm.a3`, `arm.d4`, the limits).
+# Each exercise states the CPU time the check allows for all its cases together.
 
 # %% locked=true grade_id="imports"
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from cylplan.lessons import check
 
 # %% [markdown]
-# ## Exercise: q1 by eq. (28) (2 points · the check allows 10 s of CPU time)
+# ## Exercise 1: q1 by eq. (28) (2 points · the check allows 10 s of CPU time)
 # `points` is an (N, 3) array of end-effector points. Return N values of q1: the exact q1 of
 # the first point (`arm.ik(points[0])[0]`), then each next one the previous plus the signed
 # top-view angle from P_o1→P_h to P_o1→P_hnew (P_o1 is the base, the origin).
@@ -37,6 +38,33 @@ def q1_by_eq28(points, arm):
 
 # %% check="q1_by_eq28" points=2
 feedback = check("q1_by_eq28", q1_by_eq28)
+print(feedback)
+feedback.points(2)
+
+# %% [markdown]
+# ## Exercise 2: q2 and q3 by eq. (29)–(30) (2 points · the check allows 10 s of CPU time)
+# Given the end-effector point `p = [x, y, z]` and its q1 (radians), return `[q2, q3]` as the
+# paper does: eq. (29) for q2, and for q3 one of the two formulas of eq. (30), which divide by
+# cos q1 and by −sin q1. Each is singular somewhere (errata item 27): pick, at every q1, the one
+# that divides by the larger of |cos q1| and |sin q1|. The checker tries q1 = 90° exactly (in
+# floating point cos q1 is then 6e-17, not zero), 0°, 180° and the angles near them.
+
+# %% solution="q2_q3_by_eq30"
+def q2_q3_by_eq30(p, q1, arm):
+    ### BEGIN SOLUTION
+    x, y, z = p
+    c, s = np.cos(q1), np.sin(q1)
+    q2 = z + arm.a3 - arm.d1
+    if abs(c) >= abs(s):
+        q3 = (y - arm.d4 * c - arm.a2 * s) / c
+    else:
+        q3 = (x + arm.d4 * s - arm.a2 * c) / -s
+    return np.array([q2, q3])
+    ### END SOLUTION
+
+
+# %% check="q2_q3_by_eq30" points=2
+feedback = check("q2_q3_by_eq30", q2_q3_by_eq30)
 print(feedback)
 feedback.points(2)
 

@@ -28,7 +28,36 @@ result = cylplan.plan(scene, params=trial, seed=0)
 print(scene.name, result.status.value, "-", result.message)
 
 # %% [markdown]
-# ## Exercise: your parameters (4 points · the check allows 10 s of CPU time)
+# ## Exercise 1: when has the field stalled? (2 points · the check allows 10 s of CPU time)
+# A plain field can stop making progress without ever stopping: it circles, creeps or oscillates
+# in a local minimum (errata item 29), and the planner then escapes (eq. 21's lift of q2, lesson
+# 04). `distances` lists the distance to the target after each step, from step 0. Keep the best
+# distance so far; a step that beats it by more than `alpha_near / 2` is progress and restarts
+# the count. Return the first step at which `window` steps in a row brought no progress (the
+# moment the planner escapes), or `None` if that never happens.
+
+# %% solution="stall_step"
+def stall_step(distances, window, alpha_near):
+    ### BEGIN SOLUTION
+    best, since = distances[0], 0
+    for k in range(1, len(distances)):
+        if distances[k] < best - 0.5 * alpha_near:
+            best, since = distances[k], 0
+        else:
+            since += 1
+        if since >= window:
+            return k
+    return None
+    ### END SOLUTION
+
+
+# %% check="stall_step" points=2
+feedback = check("stall_step", stall_step)
+print(feedback)
+feedback.points(2)
+
+# %% [markdown]
+# ## Exercise 2: your parameters (4 points · the check allows 10 s of CPU time)
 # Return a dict of `PlannerParams` fields, for example `{"rho": 60.0}`. Think about what
 # ends a plan as a local minimum, and how far an obstacle pushes.
 
