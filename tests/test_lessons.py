@@ -205,6 +205,56 @@ def xor_frame(seq, kind, fields):
     return b"$" + body + b"*" + f"{x:04X}".encode() + b"\n"
 
 
+def wire(q):
+    return [round(q[0] * 180000 / np.pi), round(q[1] * 1000), round(q[2] * 1000), round(q[3] * 180000 / np.pi)]
+
+
+def stream_never_resends(send, sets):
+    frame = SOLUTIONS["frame"]
+    send(frame(0, "HEL", (1,)))
+    send(frame(1, "BEG", ()))
+    return sum(bool((r := send(frame(2 + i, "SET", (i, *wire(q))))) and b",ACK," in r) for i, q in enumerate(sets))
+
+
+def stream_restarts_on_a_loss(send, sets):
+    """Starts over (BEG) whenever a reply goes missing: the sets before it move twice."""
+    frame = SOLUTIONS["frame"]
+    send(frame(0, "HEL", (1,)))
+    seq, i, done = 1, 0, 0
+    send(frame(seq, "BEG", ()))
+    while i < len(sets) and seq < 200:
+        seq += 1
+        reply = send(frame(seq, "SET", (i, *wire(sets[i]))))
+        if reply is None or b"checksum" in reply:
+            seq += 1
+            send(frame(seq, "BEG", ()))
+            i = 0
+            continue
+        if b",ACK," not in reply:
+            break
+        i, done = i + 1, max(done, i + 1)
+    return done
+
+
+def stream_resumes_after_an_estop(send, sets):
+    frame = SOLUTIONS["frame"]
+    send(frame(0, "HEL", (1,)))
+    send(frame(1, "BEG", ()))
+    done, seq = 0, 2
+    for i, q in enumerate(sets):
+        for _ in range(5):
+            reply = send(frame(seq, "SET", (i, *wire(q))))
+            seq += 1
+            if reply and b"estop" in reply:
+                send(frame(seq, "RES", ()))
+                seq += 1
+                continue
+            if reply and b",ACK," in reply:
+                done += 1
+                break
+    return done
+
+
 # name -> [(wrong answer, words its feedback must contain)]; every one makes a mistake the exercise targets.
 WRONG = {
     "fk": [
@@ -312,6 +362,13 @@ WRONG = {
          "previous step"),
         (lambda d, w, a: SOLUTIONS["stall_step"](d, w, 0.0), "creeping"),
         (lambda d, w, a: SOLUTIONS["stall_step"](d, w + 1, a), "off by one"),
+    ],
+    "stream": [
+        (stream_never_resends, "acknowledged"),
+        (lambda send, sets: SOLUTIONS["stream"](send, [[np.degrees(q[0]) / 1000, *q[1:]] for q in sets]),
+         "millidegrees"),
+        (stream_restarts_on_a_loss, "executed twice"),
+        (stream_resumes_after_an_estop, "resumed"),
     ],
     "tune_planner": [
         (lambda: {}, "random-hard"),

@@ -17,6 +17,7 @@ from .. import obstacles as obs
 from .. import virtual_goal as vg
 from ..arm import Arm
 from ..obstacles import as_array
+from . import sandbox
 from .harness import (ARMS, Case, Exercise, Mistake, WrongType, boolean, close, same, scalar_or_none, vector)
 
 TAU = 2 * math.pi
@@ -1186,7 +1187,157 @@ STALL_STEP = Exercise(
                 lambda d, w, a: _stall_reference(d, w + 1, a)),
     ))
 
+
+# ================================================================= real mode: one stream to the emulator
+class _Controller:
+    """The emulator (``cylplan.hardware.emulator.Device``) with a case's faults, answering the answer's ``send``.
+
+    Faults: the reply to a SET lost (``lose``), a SET damaged on the way (``damage``: the controller answers
+    ``NAK checksum``), the operator's e-stop before a SET (``estop``), a controller of another protocol
+    version (``version``). Each fault strikes once, the first time its set is sent.
+    """
+
+    def __init__(self, sets, faults):
+        from ..hardware import emulator
+
+        self.sets = np.asarray(sets, dtype=float)
+        self.faults = dict(faults)
+        self.device = emulator.Device(emulator.build_parser().parse_args(["--pty"]))
+        self.device.log = self  # the device writes "set <index>" for each set it executes
+        self.executed: list[int] = []
+        self.received: list[bytes] = []
+        self.kinds: list[str] = []
+        self.after_estop: list[str] = []
+        self.estop_refused = False
+        self.struck: set = set()
+        self.moved_to: dict[int, np.ndarray] = {}
+
+    def write(self, text: str) -> None:
+        if text.startswith("set "):
+            self.executed.append(int(text.split()[1]))
+
+    def _once(self, name: str, index) -> bool:
+        if self.faults.get(name) == index and (name, index) not in self.struck:
+            self.struck.add((name, index))
+            return True
+        return False
+
+    def call(self, line: bytes) -> bytes | None:
+        from ..hardware import protocol as p
+
+        self.received.append(bytes(line))
+        try:
+            frame = p.decode(line)
+        except p.ProtocolError:
+            return self.device.handle(line)
+        self.kinds.append(frame.type)
+        if self.estop_refused:
+            self.after_estop.append(frame.type)
+        if frame.type == "HEL" and self.faults.get("version"):
+            return p.encode(frame.seq, "HEL", self.faults["version"], "another-controller")
+        index = None
+        if frame.type == "SET":
+            try:
+                index = frame.ints()[0]
+            except (p.ProtocolError, IndexError):
+                index = None
+        if index is not None and self._once("estop", index):
+            self.device.handle(p.encode(0, "EST"))  # the operator presses the e-stop
+        if index is not None and self._once("damage", index):
+            text = bytearray(line)
+            star = text.rindex(b"*")
+            text[star - 1] = ord("0") if text[star - 1] != ord("0") else ord("1")  # a digit flipped on the way
+            line = bytes(text)
+        before = len(self.executed)
+        reply = self.device.handle(line)
+        if len(self.executed) > before:
+            self.moved_to[self.executed[-1]] = np.array(p.joints_from_wire(frame.ints()[1:5]))
+        if reply is not None and b",NAK," in reply and b"estop" in reply:
+            self.estop_refused = True
+        if index is not None and self._once("lose", index):
+            return None  # the ACK is lost on the way back: the set was executed all the same
+        return reply
+
+    def expected_count(self) -> int:
+        if self.faults.get("version"):
+            return 0
+        return self.faults["estop"] if "estop" in self.faults else len(self.sets)
+
+    def verdict(self, got) -> str | None:
+        if not self.kinds or self.kinds[0] != "HEL":
+            return "the stream must begin with the handshake HEL,1 (and read the controller's version)"
+        if self.faults.get("version"):
+            if any(k in ("BEG", "SET") for k in self.kinds):
+                return (f"the controller speaks version {self.faults['version']}: refuse it, and send no BEG or "
+                        f"SET")
+            return None if got == 0 else "no set was acknowledged: return 0"
+        if "BEG" not in self.kinds or ("SET" in self.kinds and self.kinds.index("BEG") > self.kinds.index("SET")):
+            return "a stream starts with BEG, before its first SET"
+        if "RES" in self.after_estop:
+            return "after the e-stop it resumed (RES): a stream that meets an e-stop stops; resuming is the operator's"
+        if "SET" in self.after_estop:
+            return "it kept sending sets after the controller answered NAK estop: stop at the first refusal"
+        repeated = sorted({i for i in self.executed if self.executed.count(i) > 1})
+        if repeated:
+            return (f"set {repeated[0]} was executed twice: a resend keeps the set's index (a new BEG restarts "
+                    f"the stream from 0)")
+        want = list(range(self.expected_count()))
+        if self.executed != want:
+            missing = [i for i in want if i not in self.executed]
+            if missing:
+                return (f"set {missing[0]} never reached the controller: resend a set whose answer is lost or "
+                        f"damaged (NAK checksum), keeping its index")
+            return f"the controller executed sets {self.executed}, expected {want}"
+        for index, moved in sorted(self.moved_to.items()):
+            if not np.allclose(moved, self.sets[index], atol=2e-3):
+                return (f"set {index} moved the arm to {np.round(moved, 4).tolist()}, not "
+                        f"{np.round(self.sets[index], 4).tolist()}: the wire takes q1, q4 in millidegrees and q2, "
+                        f"q3 in micrometres, as integers")
+        if got != self.expected_count():
+            return f"return the number of sets the controller acknowledged: {self.expected_count()}, not {got:g}"
+        return None
+
+
+def _stream_cases():
+    rng = _rng("stream")
+    arm = ARMS[0]
+
+    def sets(n):
+        return _joints(arm, rng, n)
+
+    link = sandbox.LinkToController()
+    def case(n, faults, label="random case"):
+        return Case((link, sets(n)), label, hidden={"faults": faults})
+
+    cases = [case(4, {}, "a clean link"), case(5, {"lose": 2}, "the ACK of set 2 lost on the way back"),
+             case(4, {"damage": 1}, "set 1 damaged on the way (NAK checksum)"),
+             case(6, {"estop": 3}, "the e-stop pressed before set 3"),
+             case(3, {"version": 2}, "a controller of protocol version 2"),
+             case(5, {"lose": 0, "damage": 4}, "the first ACK lost and the last set damaged")]
+    for _ in range(6):
+        faults = {}
+        n = int(rng.integers(2, 7))
+        if rng.random() < 0.5:
+            faults["lose"] = int(rng.integers(0, n))
+        if rng.random() < 0.5:
+            faults["damage"] = int(rng.integers(0, n))
+        cases.append(case(n, faults))
+    return cases
+
+
+def _stream_expected(link, sets, faults):
+    return _Controller(sets, faults).expected_count()  # faults: the case's hidden part
+
+
+STREAM = Exercise(
+    name="stream", lesson="lesson-08-real-mode", title="one stream to the controller: handshake, exactly once, e-stop",
+    signature="stream(send, joint_sets) -> the number of sets the controller acknowledged",
+    cases=_stream_cases, expected=_stream_expected, judge=lambda got, want: None,
+    accept=scalar_or_none("the number of acknowledged sets"),
+    service=lambda link, sets, faults: _Controller(sets, faults))
+# The faults are the case's hidden part (Case.hidden): the checker's controller knows them, the answer does not.
+
 ALL = (FK, IK, IN_WORKSPACE, LINE_IN_WORKSPACE, ATTRACT, REPEL_PRINTED, REPEL_CORRECTED, FIELD_STEP, STEP_SIZE,
        CONE_KEEPS, SEGMENT_ENTRY, ARM_HITS, Q2_ESCAPE, RANK_BY_EQ23, VIRTUAL_GOAL, Q1_BY_EQ28, Q2_Q3_BY_EQ30,
-       STALL_STEP, CAPSTONE, RESAMPLE, FRAME)
+       STALL_STEP, CAPSTONE, RESAMPLE, FRAME, STREAM)
 REGISTRY = {e.name: e for e in ALL}

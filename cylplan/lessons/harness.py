@@ -61,6 +61,7 @@ class Case:
 
     args: tuple
     label: str = "random case"
+    hidden: dict = None  #: what the checker knows of the case and the answer is not told (a controller's faults)
 
 
 @dataclass(frozen=True)
@@ -94,6 +95,7 @@ class Exercise:
     takes_case: bool = True            #: False: the student's function takes no arguments (the capstone)
     time_limit: float = 10.0           #: CPU seconds the answer gets for all its cases together
     score: Callable | None = None      #: (cases, right flags) -> score, for an exercise with its own rubric
+    service: Callable | None = None    #: case args -> sandbox.Service that answers the answer's send and judges
 
 
 class WrongType(Exception):
@@ -214,9 +216,10 @@ DECISIVE_WEIGHT = 0.5  #: a wrong decisive case caps the score at this
 def run(exercise: Exercise, answer: dict) -> Feedback:
     """Grade an answer (``sandbox.from_function`` or ``sandbox.from_cells``) in its own process."""
     cases = exercise.cases()
+    services = [exercise.service(*c.args, **(c.hidden or {})) for c in cases] if exercise.service else None
     result = sandbox.run_answer(answer, [c.args for c in cases], tools=exercise.tools,
-                                takes_case=exercise.takes_case, cpu_seconds=exercise.time_limit)
-    return judge_run(exercise, cases, result)
+                                takes_case=exercise.takes_case, cpu_seconds=exercise.time_limit, services=services)
+    return judge_run(exercise, cases, result, services)
 
 
 def run_in_process(exercise: Exercise, function) -> Feedback:
@@ -226,10 +229,14 @@ def run_in_process(exercise: Exercise, function) -> Feedback:
     the return values go through the same plain encoding as a sandboxed answer's.
     """
     cases = exercise.cases()
+    services = [exercise.service(*c.args, **(c.hidden or {})) for c in cases] if exercise.service else None
     outcomes = []
-    for case in cases:
+    for k, case in enumerate(cases):
+        args = copy.deepcopy(case.args)
+        if services:
+            args = tuple(services[k].call if isinstance(a, sandbox.LinkToController) else a for a in args)
         try:
-            value = function(*copy.deepcopy(case.args)) if exercise.takes_case else function()
+            value = function(*args) if exercise.takes_case else function()
         except NotImplementedError:
             outcomes.append(sandbox.Outcome("not_implemented"))
             continue
@@ -241,10 +248,10 @@ def run_in_process(exercise: Exercise, function) -> Feedback:
         except TooBig as error:
             encoded = {"t": "toobig", "what": str(error)}
         outcomes.append(sandbox.Outcome("value", sandbox.decode_value(encoded)))
-    return judge_run(exercise, cases, sandbox.Run(outcomes=outcomes))
+    return judge_run(exercise, cases, sandbox.Run(outcomes=outcomes), services)
 
 
-def judge_run(exercise: Exercise, cases: list, result: "sandbox.Run") -> Feedback:
+def judge_run(exercise: Exercise, cases: list, result: "sandbox.Run", services=None) -> Feedback:
     """Compare each case's outcome with the expected value, computed here; score and explain."""
     name = exercise.name
     if result.problem and all(o is None for o in result.outcomes):
@@ -254,14 +261,14 @@ def judge_run(exercise: Exercise, cases: list, result: "sandbox.Run") -> Feedbac
                         len(cases))
     wrong: list[tuple[Case, Any, str]] = []
     answers: list[tuple[Case, Any]] = []   # every accepted answer, for naming the mistake
-    for case, outcome in zip(cases, result.outcomes):
+    for k, (case, outcome) in enumerate(zip(cases, result.outcomes)):
         if outcome is None:
             wrong.append((case, None, "not reached"))
             continue
         if outcome.kind == "raised":
             wrong.append((case, None, f"it raised {outcome.error}: {_clip(outcome.message)}"))
             continue
-        problem, got = _judge_value(exercise, case, outcome.value)
+        problem, got = _judge_value(exercise, case, outcome.value, services[k] if services else None)
         if got is not _UNREAD:
             answers.append((case, got))
         if problem:
@@ -281,8 +288,8 @@ def judge_run(exercise: Exercise, cases: list, result: "sandbox.Run") -> Feedbac
         return Feedback(name, False, True, score, message, len(cases))
     case, got, problem = first
     shown = ""
-    if got is not None and exercise.validate is None:
-        shown = f" (got {_short(got)}, expected {_short(exercise.expected(*copy.deepcopy(case.args)))})"
+    if got is not None and exercise.validate is None and exercise.service is None:
+        shown = f" (got {_short(got)}, expected {_short(exercise.expected(*copy.deepcopy(case.args), **(case.hidden or {})))})"
     message = (head + f"{len(wrong)} of {len(cases)} cases wrong. First: {case.label}, input {_short(case.args)}: "
                f"{problem}{shown}.")
     if exercise.score is None and sum(right) / len(cases) > DECISIVE_WEIGHT >= score:
@@ -296,7 +303,7 @@ def judge_run(exercise: Exercise, cases: list, result: "sandbox.Run") -> Feedbac
 _UNREAD = object()
 
 
-def _judge_value(exercise: Exercise, case: Case, raw):
+def _judge_value(exercise: Exercise, case: Case, raw, service=None):
     """(what is wrong or None, the accepted value or _UNREAD)."""
     try:
         got = exercise.accept(raw)
@@ -305,8 +312,10 @@ def _judge_value(exercise: Exercise, case: Case, raw):
     except Exception as error:  # noqa: BLE001 - a value no accept rule foresaw: it is wrong, and says why
         return f"it returned {_kind(raw)}, which cannot be read ({type(error).__name__})", _UNREAD
     try:
-        want = exercise.expected(*copy.deepcopy(case.args))
-        if exercise.validate is not None:
+        want = exercise.expected(*copy.deepcopy(case.args), **(case.hidden or {}))
+        if service is not None:
+            problem = service.verdict(got)
+        elif exercise.validate is not None:
             problem = exercise.validate(got, want, *copy.deepcopy(case.args))
         else:
             problem = exercise.judge(got, want)

@@ -76,11 +76,30 @@ def _local_modules(function):
 
 
 # ----------------------------------------------------------------------------- inputs and return values
+class LinkToController:
+    """A case's input that becomes ``send(line) -> reply`` in the answer's process (see ``Service``)."""
+
+    def __repr__(self):
+        return "send"
+
+
+class Service:
+    """What answers the answer's ``send``: lives here, in the grader; ``verdict`` judges what it saw."""
+
+    def call(self, line: bytes) -> bytes | None:
+        raise NotImplementedError
+
+    def verdict(self, got) -> str | None:
+        raise NotImplementedError
+
+
 def encode_input(value):
     """A case's input as JSON the answer's process can rebuild without the library."""
     from ..arm import Arm
     from ..obstacles import Cylinder
 
+    if isinstance(value, LinkToController):
+        return {"__link__": True}
     if isinstance(value, Arm):
         return {"__arm__": {"d1": value.d1, "a2": value.a2, "a3": value.a3, "d4": value.d4,
                             "q1_limits": list(value.q1_limits), "q2_limits": list(value.q2_limits),
@@ -205,7 +224,7 @@ def _child_environment() -> dict:
 
 
 def run_answer(answer: dict, cases: list, *, tools=(), takes_case: bool = True, cpu_seconds: float = 10.0,
-               memory_mb: int = MEMORY_MB, setup_seconds: float | None = None) -> Run:
+               memory_mb: int = MEMORY_MB, setup_seconds: float | None = None, services=None) -> Run:
     """Run the answer on every case's arguments in a fresh locked-down process; never raises for the answer.
 
     A notebook cell that does not finish loading within ``setup_seconds`` (an
@@ -216,7 +235,7 @@ def run_answer(answer: dict, cases: list, *, tools=(), takes_case: bool = True, 
     skipped: list[int] = []
     for _attempt in range(3):
         run, hung_cell = _run_once(answer, cases, tools, takes_case, cpu_seconds, memory_mb, setup_seconds,
-                                   skipped)
+                                   skipped, services)
         if hung_cell is None or answer["kind"] != "cells":
             break
         skipped.append(hung_cell)
@@ -228,7 +247,7 @@ def run_answer(answer: dict, cases: list, *, tools=(), takes_case: bool = True, 
     return run
 
 
-def _run_once(answer, cases, tools, takes_case, cpu_seconds, memory_mb, setup_seconds, skipped):
+def _run_once(answer, cases, tools, takes_case, cpu_seconds, memory_mb, setup_seconds, skipped, services):
     if answer["kind"] == "cells":
         answer = dict(answer, cells=[c for c in answer["cells"] if c[0] not in skipped])
     request = {"answer": answer, "cases": [encode_input(list(args)) for args in cases], "tools": list(tools),
@@ -246,13 +265,15 @@ def _run_once(answer, cases, tools, takes_case, cpu_seconds, memory_mb, setup_se
         reader.start()
     try:
         process.stdin.write((json.dumps(request) + "\n").encode("utf-8"))
-        process.stdin.close()
+        process.stdin.flush()
+        if not services:
+            process.stdin.close()
     except (BrokenPipeError, OSError):
         pass
     run = Run(outcomes=[None] * len(cases))
     hung_cell = None
     try:
-        hung_cell = _follow(process, lines, run, len(cases), cpu_seconds, setup_seconds)
+        hung_cell = _follow(process, lines, run, len(cases), cpu_seconds, setup_seconds, services)
     finally:
         _end(process)
         for reader in readers:
@@ -261,7 +282,7 @@ def _run_once(answer, cases, tools, takes_case, cpu_seconds, memory_mb, setup_se
     return run, hung_cell
 
 
-def _follow(process, lines, run: Run, n_cases: int, cpu_seconds: float, setup_seconds: float):
+def _follow(process, lines, run: Run, n_cases: int, cpu_seconds: float, setup_seconds: float, services=None):
     """Read the child's messages against two clocks: setup (wall), then the cases (CPU, and a wall backstop)."""
     deadline = time.monotonic() + setup_seconds
     ready, cell, cpu_at_ready = False, None, 0.0
@@ -307,6 +328,14 @@ def _follow(process, lines, run: Run, n_cases: int, cpu_seconds: float, setup_se
                 run.notes += [str(n) for n in message.get("notes", [])][:5]
                 cpu_at_ready = _cpu_time(process.pid)
                 deadline = time.monotonic() + wall_for_cases
+            elif "send" in message and ready and services:
+                case = sum(o is not None for o in run.outcomes)  # cases run in order: this one is next
+                if case >= n_cases or len(services[case].received) > 10_000:
+                    raise ValueError("send")
+                reply = services[case].call(base64.b64decode(str(message["send"]))[:4096])
+                answer = None if reply is None else base64.b64encode(reply).decode("ascii")
+                process.stdin.write((json.dumps(answer) + "\n").encode("ascii"))
+                process.stdin.flush()
             elif "case" in message and ready:
                 index = message["case"]
                 if not isinstance(index, int) or not 0 <= index < n_cases or run.outcomes[index] is not None:
@@ -316,6 +345,8 @@ def _follow(process, lines, run: Run, n_cases: int, cpu_seconds: float, setup_se
                 return None
             else:
                 raise ValueError(line)
+        except (BrokenPipeError, OSError):
+            continue  # the answer's process is ending; its end is read next
         except (ValueError, KeyError, TypeError):
             run.problem = "the answer wrote into the checker's channel, so its results cannot be trusted"
             run.outcomes = [None] * n_cases

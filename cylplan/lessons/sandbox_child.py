@@ -79,13 +79,39 @@ class Arm:
                 f"q1_limits={self.q1_limits}, q2_limits={self.q2_limits}, q3_limits={self.q3_limits})")
 
 
-def decode_input(value, tools):
-    """The parent's plain encoding of an input back into arrays, tuples, arms and cylinders."""
+class Link:
+    """``send(line) -> reply or None``: a frame to the controller the checker keeps in its own process.
+
+    The controller (the emulator, with the case's faults) lives in the parent,
+    which judges from it what arrived and what moved; this process only carries
+    the bytes there and back.
+    """
+
+    def __init__(self, channel, replies):
+        self._channel, self._replies = channel, replies
+
+    def __call__(self, line):
+        if not isinstance(line, (bytes, bytearray)):
+            raise TypeError(f"send takes the frame as bytes, not {type(line).__name__}")
+        if len(line) > 4096:
+            raise ValueError("a frame is at most 120 bytes; send was given more than 4096")
+        _send(self._channel, {"send": base64.b64encode(bytes(line)).decode("ascii")})
+        reply = json.loads(self._replies.readline() or "null")
+        return None if reply is None else base64.b64decode(reply)
+
+    def __repr__(self):
+        return "<send: a link to the controller>"
+
+
+def decode_input(value, tools, link=None):
+    """The parent's plain encoding of an input back into arrays, tuples, arms, cylinders and the link."""
+    if isinstance(value, dict) and "__link__" in value:
+        return link
     if isinstance(value, dict):
         if "__nd__" in value:
             return np.array(value["__nd__"], dtype=float).reshape(value["shape"])
         if "__tuple__" in value:
-            return tuple(decode_input(v, tools) for v in value["__tuple__"])
+            return tuple(decode_input(v, tools, link) for v in value["__tuple__"])
         if "__arm__" in value:
             fields = value["__arm__"]
             if "cylplan.arm" in tools:
@@ -96,9 +122,9 @@ def decode_input(value, tools):
             if "cylplan.obstacles" in tools:
                 return sys.modules["cylplan.obstacles"].Cylinder(x, y, r, h)
             return (x, y, r, h)
-        return {k: decode_input(v, tools) for k, v in value.items()}
+        return {k: decode_input(v, tools, link) for k, v in value.items()}
     if isinstance(value, list):
-        return [decode_input(v, tools) for v in value]
+        return [decode_input(v, tools, link) for v in value]
     return value
 
 
@@ -380,7 +406,8 @@ def main() -> None:
     import cloudpickle  # noqa: F401 - loaded before the lockdown, from the environment
     import pickle  # noqa: F401
 
-    cases = [decode_input(args, tools) for args in request["cases"]]
+    link = Link(channel, sys.stdin)
+    cases = [decode_input(args, tools, link) for args in request["cases"]]
     allowed = {name for name in sys.modules if name.split(".")[0] == "cylplan"}
     sys.meta_path.insert(0, Unavailable())
     _limit_resources(request["memory_mb"], request["cpu_seconds"])

@@ -66,3 +66,55 @@ def frame(seq, kind, fields):
 feedback = check("frame", frame)
 print(feedback)
 feedback.points(2)
+
+# %% [markdown]
+# ## Exercise 3: one stream to the controller (3 points · the check allows 10 s of CPU time)
+# Stream `joint_sets` (N × 4: q1 rad, q2 mm, q3 mm, q4 rad) to a controller, as
+# `cylplan/hardware/PROTOCOL.md` says. `send(frame)` writes one frame (bytes, from your `frame`
+# above) and returns the controller's reply line, or `None` if no reply came back. Shake hands
+# first (`HEL,1`; refuse a controller of another version and send nothing more), then `BEG`, then
+# each set as `SET,<index>,<q1>,<q2>,<q3>,<q4>` in the wire's units (q1, q4 in millidegrees,
+# q2, q3 in micrometres, rounded to integers). A reply may be lost and a frame damaged on the way
+# (`NAK,…,checksum`): send it again, keeping the set's index, so that every set moves the arm
+# exactly once. Any other refusal (`NAK` `estop`, `limits`, `gap`) ends the stream: stop, and
+# never resume (`RES` is the operator's decision). Return the number of sets the controller
+# acknowledged. The checker's controller is the emulator, with a fault or two in each case; it
+# judges by what arrived and what moved.
+
+# %% solution="stream"
+def stream(send, joint_sets):
+    ### BEGIN SOLUTION
+    seq = 0
+
+    def ask(kind, *fields):
+        nonlocal seq
+        for _attempt in range(10):
+            reply = send(frame(seq, kind, fields))
+            seq = (seq + 1) % 65536
+            if reply is None:
+                continue  # lost: send it again (a SET keeps its index, so it moves once)
+            parts = reply.split(b"*")[0].lstrip(b"$").decode("ascii").split(",")
+            if parts[1] == "NAK" and parts[-1] == "checksum":
+                continue  # damaged on the way: send it again
+            return parts[1], parts[2:]
+        return None, []
+
+    kind, fields = ask("HEL", 1)
+    if kind != "HEL" or fields[0] != "1":
+        return 0
+    ask("BEG")
+    done = 0
+    for index, q in enumerate(joint_sets):
+        wire = [round(q[0] * 180000 / np.pi), round(q[1] * 1000), round(q[2] * 1000), round(q[3] * 180000 / np.pi)]
+        kind, _ = ask("SET", index, *wire)
+        if kind != "ACK":
+            break  # refused (estop, limits, gap) or the link is gone: stop
+        done += 1
+    return done
+    ### END SOLUTION
+
+
+# %% check="stream" points=3
+feedback = check("stream", stream)
+print(feedback)
+feedback.points(3)
