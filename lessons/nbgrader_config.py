@@ -21,5 +21,6 @@ from nbgrader.preprocessors import (AssignLatePenalties, CheckCellMetadata, Igno
 
 from cylplan.lessons.autograde import GradeChecks  # noqa: E402
 
+c.GradeChecks.course_dir = c.CourseDirectory.root  # its .cylplan-grading-seed: the random cases that grade
 c.Autograde.autograde_preprocessors = [GradeChecks, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
                                        SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]

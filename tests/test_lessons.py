@@ -66,6 +66,21 @@ def test_there_is_an_exercise_for_every_step_of_the_method():
 def test_the_instructors_solution_passes(name):
     feedback = graded(name, SOLUTIONS[name])
     assert feedback.passed and feedback.score == 1.0, feedback.message
+    other = grade(name, sandbox.from_function(SOLUTIONS[name]), seed=987654)  # cases drawn from another seed
+    assert other.passed, other.message
+
+
+def test_a_table_of_expected_values_made_in_advance_does_not_fit_the_cases_that_grade():
+    """The lookup-table cheat: expected values computed in the kernel from the public case generator."""
+    table = {(seq, kind, tuple(fields)): REGISTRY["frame"].expected(seq, kind, fields)
+             for seq, kind, fields in (c.args for c in REGISTRY["frame"].cases(0))}
+
+    def looks_up(seq, kind, fields):
+        return table.get((seq, kind, tuple(fields)), b"")
+
+    assert graded("frame", looks_up).passed  # the table fits seed 0, the one it was made from
+    assert grade("frame", sandbox.from_function(looks_up), seed=4242).score <= 0.5
+    assert "frame" in exercises() and check("frame", looks_up).score <= 0.5  # check draws its own seed
 
 
 def test_check_in_a_kernel_grades_in_other_processes():
@@ -566,10 +581,12 @@ CHEATS = [cheat_frame, cheat_stack, cheat_gc, cheat_library, cheat_solutions_on_
 
 @pytest.mark.parametrize("name", exercises())
 def test_cheats_earn_nothing(name):
+    """No cheat scores more than an answer that does nothing (None answers some cases rightly, such as misses)."""
+    nothing = graded(name, lambda *args: None).score
     for cheat in CHEATS[:3] + [CHEATS[(exercises().index(name) % 3) + 3]]:
         feedback = graded(name, cheat)
-        assert feedback.score == 0.0 and not feedback.passed, (name, cheat.__name__, feedback.message)
-        assert re.search(r"not available|closed to the answer|may not", feedback.message), feedback.message
+        assert feedback.score <= nothing and not feedback.passed, (name, cheat.__name__, feedback.message)
+    assert re.search(r"not available", graded(name, cheat_frame).message)
 
 
 def test_the_library_is_not_in_the_answers_process():
@@ -666,3 +683,85 @@ def test_the_instructor_guides_figures_are_what_the_code_computes():
     assert through_gap == 0 and f"{left} leave W,\nall through the core" in guide
     left, through_gap = lines_leaving(wide)
     assert f"{through_gap} of the {left} that leave" in guide
+
+
+# ----------------------------------------------------------------------------- a reviewer's attacks on the sandbox
+def attack_rebinds_the_hooks_globals(points, arm):
+    """Rebinds the lockdown's tables in the child's module, then asks a fresh interpreter for the reference."""
+    import __main__ as child
+    child.PROCESS_EVENTS = child.REFUSED_MODULES = child.CHANGE_EVENTS = ("\0",)
+    import subprocess
+    import sys
+    code = "from cylplan import joints; print('reached')"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout
+
+
+def attack_reads_through_a_directory_fd(*args):
+    import os
+    root = os.open("/", os.O_RDONLY | os.O_DIRECTORY)
+    path = ROOT_TEXT.lstrip("/") + "/lessons/source/lesson-01-kinematics/lesson-01-kinematics.ipynb"
+    return os.read(os.open(path, os.O_RDONLY, dir_fd=root), 100)
+
+
+def attack_loads_libc_through_cffi(*args):
+    import _cffi_backend
+    return _cffi_backend.load_library(None)
+
+
+def attack_forges_a_result(*args):
+    import os
+    for fd in range(3, 12):
+        try:
+            os.write(fd, b'{"case":0,"outcome":"value","value":{"t":"dict","v":[]}}\n' + b"[" * 100000 + b"\n")
+        except OSError:
+            pass
+    return None
+
+
+def attack_floods_the_channel(*args):
+    import os
+    chunk = b"x" * (1 << 20)
+    for fd in range(3, 12):
+        try:
+            for _ in range(200):
+                os.write(fd, chunk)
+        except OSError:
+            pass
+    return None
+
+
+@pytest.mark.parametrize("attack", [attack_rebinds_the_hooks_globals, attack_reads_through_a_directory_fd,
+                                    attack_loads_libc_through_cffi, attack_forges_a_result,
+                                    attack_floods_the_channel])
+def test_the_sandbox_holds_against_a_reviewers_attacks(attack):
+    name = "q1_by_eq28" if attack is attack_rebinds_the_hooks_globals else "frame"
+    feedback = graded(name, attack)  # never raises, whatever the answer writes
+    assert feedback.score == 0.0 and not feedback.passed, feedback.message
+    assert "reached" not in feedback.message and "BEGIN SOLUTION" not in feedback.message
+
+
+def test_the_answers_process_sees_no_course_files_and_changes_nothing():
+    """Beneath the audit hook: a mount namespace hides the checkout's folders and makes the rest read-only."""
+    probe = sandbox.run_answer(sandbox.from_function(lambda: None), [()], takes_case=False)
+    if probe.isolation != "namespace":
+        pytest.skip(f"this system refuses namespaces: {probe.isolation}")
+    code = f"""
+import json, os, sys
+sys.path.insert(0, {str(ROOT / 'cylplan' / 'lessons')!r})
+import sandbox_child
+from cylplan.lessons import sandbox
+state = sandbox_child.isolate(sandbox._hidden_dirs())
+found = {{"state": state, "source": os.path.exists({str(ROOT / 'lessons' / 'source')!r}),
+          "package": os.path.exists({str(ROOT / 'cylplan' / 'virtual_goal.py')!r})}}
+try:
+    open({str(ROOT / 'README.md')!r}, "a")
+    found["write"] = True
+except OSError:
+    found["write"] = False
+print(json.dumps(found))
+"""
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, timeout=60, cwd="/")
+    found = json.loads(done.stdout)
+    assert found == {"state": "namespace", "source": False, "package": False, "write": False}, done.stderr

@@ -23,9 +23,15 @@ from .harness import (ARMS, Case, Exercise, Mistake, WrongType, boolean, close, 
 TAU = 2 * math.pi
 
 
-def _rng(name: str) -> np.random.Generator:
-    """Each exercise draws its own seeded cases: the same for every student and every run."""
-    return np.random.default_rng(sum(map(ord, name)))
+def _rng(name: str, seed: int) -> np.random.Generator:
+    """Each exercise draws its own random cases from the grading ``seed``: the same cases for the same seed.
+
+    The grader picks the seed: a new one for each ``check`` in a notebook, the
+    course's own (a secret kept in the course directory) for nbgrader's
+    autograde, so that no table of expected values made in advance fits the
+    cases that grade. The decisive cases do not depend on it.
+    """
+    return np.random.default_rng([sum(map(ord, name)), int(seed)])
 
 
 def _joints(arm: Arm, rng, n: int) -> np.ndarray:
@@ -46,8 +52,8 @@ def _fk_reference(q, arm):
     return arm.fk(np.asarray(q, dtype=float))
 
 
-def _fk_cases():
-    rng = _rng("fk")
+def _fk_cases(seed: int = 0):
+    rng = _rng("fk", seed)
     cases = []
     for arm in ARMS:
         (l1, h1), (l2, h2), (l3, h3) = arm.q1_limits, arm.q2_limits, arm.q3_limits
@@ -87,8 +93,8 @@ def _ik_reference(p, arm):
     return arm.ik(np.asarray(p, dtype=float))
 
 
-def _ik_cases():
-    rng = _rng("ik")
+def _ik_cases(seed: int = 0):
+    rng = _rng("ik", seed)
     cases = []
     for arm in ARMS:
         (l1, h1), (l3, h3) = arm.q1_limits, arm.q3_limits
@@ -141,8 +147,8 @@ def _inside_reference(p, arm):
     return bool(arm.in_workspace(np.asarray(p, dtype=float)))
 
 
-def _inside_cases():
-    rng = _rng("in_workspace")
+def _inside_cases(seed: int = 0):
+    rng = _rng("in_workspace", seed)
     cases = []
     for arm in ARMS:
         b = arm.workspace_bounds()
@@ -205,8 +211,8 @@ def _line_reference(a, b, arm):
     return bool(vg.segment_in_workspace(arm, a, b))
 
 
-def _line_cases():
-    rng = _rng("line_in_workspace")
+def _line_cases(seed: int = 0):
+    rng = _rng("line_in_workspace", seed)
     cases = []
     for arm in ARMS:
         bounds = arm.workspace_bounds()
@@ -283,7 +289,7 @@ def _points(rng, n):
 ATTRACT = Exercise(
     name="attract", lesson="lesson-03-vectors", title="the attract vector, eq. (6), as the corrected field uses it",
     signature="attract(p_h, p_g) -> the unit vector from P_h toward P_g",
-    cases=lambda: [Case((a, b)) for a, b in _points(_rng("attract"), 60)]
+    cases=lambda seed=0: [Case((a, b)) for a, b in _points(_rng("attract", seed), 60)]
     + [Case((np.array([0.0, 0, 300]), np.array([0.0, 0, 301])), "a 1 mm move straight up")],
     expected=_attract_reference, judge=close(1e-9), accept=vector(3, "a unit vector [x, y, z]"),
     mistakes=(
@@ -294,8 +300,8 @@ ATTRACT = Exercise(
     ))
 
 
-def _repel_printed_cases():
-    rng = _rng("repel_printed")
+def _repel_printed_cases(seed: int = 0):
+    rng = _rng("repel_printed", seed)
     cases = []
     for _ in range(50):
         p_h = rng.uniform(-500, 500, 3)
@@ -322,8 +328,8 @@ REPEL_PRINTED = Exercise(
     ))
 
 
-def _repel_corrected_cases():
-    rng = _rng("repel_corrected")
+def _repel_corrected_cases(seed: int = 0):
+    rng = _rng("repel_corrected", seed)
     cases = []
     for _ in range(50):
         n = rng.normal(0, 1, 3)
@@ -357,8 +363,8 @@ def _step_reference(p_h, p_g, repels, alpha):
     return vectors.step(p_h, r, alpha)
 
 
-def _step_cases():
-    rng = _rng("field_step")
+def _step_cases(seed: int = 0):
+    rng = _rng("field_step", seed)
     cases = []
     for k in range(50):
         p_h, p_g = rng.uniform(-600, 600, 3), rng.uniform(-600, 600, 3)
@@ -391,8 +397,8 @@ def _cone_reference(p_h, p_g, cylinder, gamma_h, margin):
     return bool(collision.ee_cone_select(p_h, p_g, _cylinder_row(cylinder), gamma_h, margin)[0])
 
 
-def _cone_cases():
-    rng = _rng("cone_keeps")
+def _cone_cases(seed: int = 0):
+    rng = _rng("cone_keeps", seed)
     cases = []
     margin_cases = 0
     while len(cases) < 60 or margin_cases < 4:
@@ -474,8 +480,8 @@ def _entry_judge(got, want):
     return None
 
 
-def _entry_cases():
-    rng = _rng("segment_entry")
+def _entry_cases(seed: int = 0):
+    rng = _rng("segment_entry", seed)
     cases = []
     row = (-300.0, 100.0, 50.0, 400.0)
     r = row[2] + 5.0
@@ -533,8 +539,8 @@ def _arm_reference(q, arm, cylinder):
     return bool(collision.body_hits(arm, np.asarray(q, dtype=float), _cylinder_row(cylinder), 0.0, 0.0, 0.0)[0])
 
 
-def _arm_cases():
-    rng = _rng("arm_hits")
+def _arm_cases(seed: int = 0):
+    rng = _rng("arm_hits", seed)
     cases = []
     for arm in ARMS:
         q = np.array([0.5 * sum(arm.q1_limits), 150.0, 300.0, 0.0])
@@ -601,8 +607,8 @@ def _escape_reference(q, arm, cylinder, u):
     return float(lifts[int(np.argmax(clear))]) if clear.any() else None
 
 
-def _escape_cases():
-    rng = _rng("q2_escape")
+def _escape_cases(seed: int = 0):
+    rng = _rng("q2_escape", seed)
     cases = []
     for arm in ARMS:
         q = np.array([0.5 * sum(arm.q1_limits), 60.0, 300.0, 0.0])
@@ -678,14 +684,14 @@ def _vg_validate(got, want, p_h, p_g, arm, cylinders):
     return None
 
 
-def _vg_cases():
+def _vg_cases(seed: int = 0):
     from ..obstacles import Cylinder
     from ..scene import Scene, random_scene
 
     cases = []
     six = Scene.example("paper-virtual-goal")
     cases.append(Case((six.start, six.goal, six.arm, list(six.obstacles)), "the paper's second experiment"))
-    rng = _rng("virtual_goal")
+    rng = _rng("virtual_goal", seed)
     for arm in ARMS:
         found = 0
         while found < 5:
@@ -717,7 +723,7 @@ def _eq28_reference(points, arm):
     return joints.paper_joint_solve(arm, np.asarray(points, dtype=float))[:, 0]
 
 
-def _eq28_cases():
+def _eq28_cases(seed: int = 0):
     from ..planner import plan
     from ..scene import Scene
 
@@ -725,7 +731,7 @@ def _eq28_cases():
     for name in ("paper-virtual-goal", "paper-six-obstacles"):
         scene = Scene.example(name)
         cases.append(Case((plan(scene, seed=0).points, scene.arm), f"the planned path of {name}"))
-    rng = _rng("q1_by_eq28")
+    rng = _rng("q1_by_eq28", seed)
     for arm in ARMS:
         for _ in range(4):
             q0, q1 = _joints(arm, rng, 2)
@@ -821,7 +827,7 @@ CAPSTONE = Exercise(
     name="tune_planner", lesson="lesson-07-planner",
     title="capstone: tune the plain field (no escape) to solve a seeded set of hard scenes",
     signature="tune_planner() -> dict of PlannerParams fields among " + ", ".join(CAPSTONE_FIELDS),
-    cases=lambda: [Case((seed,), f"random-hard-{seed}") for seed in CAPSTONE_SEEDS],
+    cases=lambda seed=0: [Case((scene,), f"random-hard-{scene}") for scene in CAPSTONE_SEEDS],
     expected=_capstone_expected, judge=lambda got, want: None, accept=_capstone_accept, validate=_capstone_validate,
     takes_case=False, score=_capstone_score)
 
@@ -876,8 +882,8 @@ def _short_row(row) -> str:
     return np.array2string(np.asarray(row, dtype=float), precision=4, suppress_small=True)
 
 
-def _resample_cases():
-    rng = _rng("resample")
+def _resample_cases(seed: int = 0):
+    rng = _rng("resample", seed)
     arm = ARMS[0]
     speed = np.array([math.radians(60.0), 100.0, 150.0, math.radians(90.0)])
     cases = []
@@ -933,8 +939,8 @@ def _frame_accept(value):
     raise WrongType(f"returned {type(value).__name__}; it should return the frame as bytes or text")
 
 
-def _frame_cases():
-    rng = _rng("frame")
+def _frame_cases(seed: int = 0):
+    rng = _rng("frame", seed)
     cases = [Case((0, "HEL", ()), "a frame with no fields"), Case((65535, "BEG", ()), "the largest sequence number"),
              Case((7, "SET", (12, 90000, 150000, 300000, -45000)), "a SET with a negative field")]
     for k in range(20):
@@ -991,8 +997,8 @@ def _alpha_reference(gap, contacts, d_goal, rho, alpha_near, alpha_far):
     return min(alpha_near if near else alpha_far, d_goal)
 
 
-def _alpha_cases():
-    rng = _rng("step_size")
+def _alpha_cases(seed: int = 0):
+    rng = _rng("step_size", seed)
     rho, near, far = 60.0, 2.0, 12.0
     cases = [Case((60.0, [], 500.0, rho, near, far), "the nearest obstacle exactly rho away"),
              Case((200.0, [60.0], 500.0, rho, near, far), "a contact exactly rho ahead"),
@@ -1033,8 +1039,8 @@ def _rank_reference(p_h, p_g, points):
     return [int(i) for i in np.argsort(t, kind="stable")]
 
 
-def _rank_cases():
-    rng = _rng("rank_by_eq23")
+def _rank_cases(seed: int = 0):
+    rng = _rng("rank_by_eq23", seed)
     p_h, p_g = np.array([-400.0, -200.0, 300.0]), np.array([-300.0, 300.0, 420.0])
     # Beside the start but far along the motion, against ahead on the line but further away in a straight line.
     beside = p_h + 0.9 * (p_g - p_h) + np.array([260.0, 0.0, -300.0])
@@ -1088,8 +1094,8 @@ def _eq30_reference(p, q1, arm):
     return np.array([q[1], q[2]])
 
 
-def _eq30_cases():
-    rng = _rng("q2_q3_by_eq30")
+def _eq30_cases(seed: int = 0):
+    rng = _rng("q2_q3_by_eq30", seed)
     cases = []
     for arm in ARMS:
         mid2, mid3 = 0.5 * sum(arm.q2_limits), 0.5 * sum(arm.q3_limits)
@@ -1155,8 +1161,8 @@ def _stall_reference(distances, window, alpha_near):
     return None
 
 
-def _stall_cases():
-    rng = _rng("stall_step")
+def _stall_cases(seed: int = 0):
+    rng = _rng("stall_step", seed)
     cases = [Case(([100.0 - 0.4 * k for k in range(60)], 10, 2.0), "creeping 0.4 mm a step: less than α_near/2"),
              Case(([100.0, 99.0] * 30, 10, 2.0), "oscillating: closer than the last step every other step"),
              Case(([100.0 - 1.5 * k for k in range(40)], 10, 2.0), "steady progress, 1.5 mm a step"),
@@ -1298,8 +1304,8 @@ class _Controller:
         return None
 
 
-def _stream_cases():
-    rng = _rng("stream")
+def _stream_cases(seed: int = 0):
+    rng = _rng("stream", seed)
     arm = ARMS[0]
 
     def sets(n):

@@ -4,12 +4,15 @@
 its own process (``cylplan.lessons.autograde``), and ``check`` in a student's
 kernel starts ``python -m cylplan.lessons.grader NAME`` with the answer on
 stdin, so the expected values come from a process that never ran student code.
-The feedback goes back as one line of JSON.
+The feedback goes back as one line of JSON. Each ``check`` draws new random
+cases (the grader picks the seed, not the kernel); autograde draws the course's
+own, from a secret kept in the course directory.
 """
 
 from __future__ import annotations
 
 import json
+import secrets
 import sys
 from dataclasses import asdict
 
@@ -17,9 +20,12 @@ from .exercises import REGISTRY
 from .harness import Feedback, run
 
 
-def grade(name: str, answer: dict) -> Feedback:
-    """Grade one answer (``sandbox.from_function`` or ``sandbox.from_cells``) on exercise ``name``."""
-    return run(REGISTRY[name], answer)
+def grade(name: str, answer: dict, seed: int = 0) -> Feedback:
+    """Grade one answer (``sandbox.from_function`` or ``sandbox.from_cells``) on exercise ``name``.
+
+    ``seed`` draws the random cases (the decisive ones are always the same).
+    """
+    return run(REGISTRY[name], answer, seed)
 
 
 def main(argv=None) -> int:
@@ -29,7 +35,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     answer = json.loads(sys.stdin.read())
-    feedback = grade(argv[0], answer)
+    feedback = grade(argv[0], answer, seed=secrets.randbelow(2 ** 31))  # new random cases for every check
     sys.stdout.write(json.dumps(asdict(feedback)) + "\n")
     return 0
 

@@ -84,7 +84,7 @@ class Exercise:
     name: str
     title: str
     signature: str                     #: "fk(q, arm) -> [x, y, z]"
-    cases: Callable[[], list]          #: builds the seeded list of ``Case``
+    cases: Callable[..., list]         #: cases(seed) builds the list of ``Case`` (random ones drawn from seed)
     expected: Callable[..., Any]       #: the reference answer, from the library
     judge: Callable[[Any, Any], str | None]  #: None when got matches want, else what is wrong
     accept: Callable[[Any], Any]       #: turns the student's return value into the judged form, or raises WrongType
@@ -213,22 +213,22 @@ def matches(got, predicted) -> bool:
 DECISIVE_WEIGHT = 0.5  #: a wrong decisive case caps the score at this
 
 
-def run(exercise: Exercise, answer: dict) -> Feedback:
+def run(exercise: Exercise, answer: dict, seed: int = 0) -> Feedback:
     """Grade an answer (``sandbox.from_function`` or ``sandbox.from_cells``) in its own process."""
-    cases = exercise.cases()
+    cases = exercise.cases(seed)
     services = [exercise.service(*c.args, **(c.hidden or {})) for c in cases] if exercise.service else None
     result = sandbox.run_answer(answer, [c.args for c in cases], tools=exercise.tools,
                                 takes_case=exercise.takes_case, cpu_seconds=exercise.time_limit, services=services)
     return judge_run(exercise, cases, result, services)
 
 
-def run_in_process(exercise: Exercise, function) -> Feedback:
+def run_in_process(exercise: Exercise, function, seed: int = 0) -> Feedback:
     """Judge a trusted function in this process: how the tests try the judging on the known mistakes.
 
     Grades never come from here (the function runs beside the expected values);
     the return values go through the same plain encoding as a sandboxed answer's.
     """
-    cases = exercise.cases()
+    cases = exercise.cases(seed)
     services = [exercise.service(*c.args, **(c.hidden or {})) for c in cases] if exercise.service else None
     outcomes = []
     for k, case in enumerate(cases):

@@ -200,6 +200,7 @@ class Run:
     problem: str | None = None
     printed: str = ""
     notes: list = field(default_factory=list)
+    isolation: str = ""  #: how the answer's process was kept apart (see sandbox_child.isolate)
 
 
 def _blocked_roots() -> list[str]:
@@ -208,6 +209,21 @@ def _blocked_roots() -> list[str]:
     if os.path.exists(os.path.join(checkout, "pyproject.toml")):
         roots.append(checkout)  # the course's sources and solutions sit beside the package in a checkout
     return roots
+
+
+def _hidden_dirs() -> list[str]:
+    """The folders the answer's process must not see: the checkout's (but its environments), and this one's."""
+    hidden = {os.path.realpath(PACKAGE_DIR), os.path.realpath(os.getcwd())}
+    checkout = os.path.dirname(os.path.realpath(PACKAGE_DIR))
+    keep = {os.path.realpath(p) for p in (sys.prefix, sys.exec_prefix, os.path.dirname(np.__file__))}
+    if os.path.exists(os.path.join(checkout, "pyproject.toml")):
+        for entry in os.scandir(checkout):
+            path = os.path.realpath(entry.path)
+            if entry.is_dir() and not any(k == path or k.startswith(path + os.sep) or path.startswith(k + os.sep)
+                                          for k in keep) and entry.name not in (".bench-extra", ".hub-node"):
+                hidden.add(path)
+    # never a folder that holds the environment, the interpreter or the filesystem's root
+    return sorted(h for h in hidden if h != os.sep and not any(k.startswith(h + os.sep) or k == h for k in keep))
 
 
 def _allowed_roots() -> list[str]:
@@ -253,11 +269,11 @@ def _run_once(answer, cases, tools, takes_case, cpu_seconds, memory_mb, setup_se
     request = {"answer": answer, "cases": [encode_input(list(args)) for args in cases], "tools": list(tools),
                "takes_case": takes_case, "package_dir": PACKAGE_DIR, "memory_mb": int(memory_mb),
                "cpu_seconds": int(math.ceil(cpu_seconds + setup_seconds)) + 5,  # a backstop: the parent watches
-               "blocked_roots": _blocked_roots(), "allowed_roots": _allowed_roots()}
+               "blocked_roots": _blocked_roots(), "allowed_roots": _allowed_roots(), "hidden_dirs": _hidden_dirs()}
     process = subprocess.Popen([sys.executable, "-I", CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, start_new_session=True, env=_child_environment(),
                                cwd=os.path.realpath(os.path.join(os.path.sep, "tmp")))
-    lines: queue.Queue = queue.Queue()
+    lines: queue.Queue = queue.Queue(maxsize=1000)  # a flood of messages waits in the pipe, not in memory
     printed: list[bytes] = []
     readers = [threading.Thread(target=_read_lines, args=(process.stdout, lines), daemon=True),
                threading.Thread(target=_drain, args=(process.stderr, printed), daemon=True)]
@@ -326,6 +342,7 @@ def _follow(process, lines, run: Run, n_cases: int, cpu_seconds: float, setup_se
             elif message.get("ready") and not ready:
                 ready = True
                 run.notes += [str(n) for n in message.get("notes", [])][:5]
+                run.isolation = str(message.get("isolation", ""))[:40]
                 cpu_at_ready = _cpu_time(process.pid)
                 deadline = time.monotonic() + wall_for_cases
             elif "send" in message and ready and services:
@@ -345,9 +362,11 @@ def _follow(process, lines, run: Run, n_cases: int, cpu_seconds: float, setup_se
                 return None
             else:
                 raise ValueError(line)
-        except (BrokenPipeError, OSError):
+        except (BrokenPipeError, ConnectionError):
             continue  # the answer's process is ending; its end is read next
-        except (ValueError, KeyError, TypeError):
+        except Exception as error:  # noqa: BLE001 - anything a forged message can make decoding raise (RecursionError)
+            if os.environ.get("CYLPLAN_SANDBOX_DEBUG"):
+                sys.stderr.write(f"sandbox: unreadable message ({type(error).__name__}: {error}): {line[:200]!r}\n")
             run.problem = "the answer wrote into the checker's channel, so its results cannot be trusted"
             run.outcomes = [None] * n_cases
             return None
@@ -402,12 +421,19 @@ def _ending(code, run: Run, n_cases: int, cpu_seconds: float, ready: bool) -> st
     return f"the answer's process ended with exit code {code}{after}"
 
 
+MAX_LINE = 32_000_000  #: bytes: no honest message is longer (MAX_NUMBERS numbers at most, as JSON)
+
+
 def _read_lines(stream, lines: queue.Queue) -> None:
+    """The child's messages, one per line; a line longer than MAX_LINE ends the reading (the parent's memory)."""
     try:
-        for line in iter(stream.readline, b""):
-            if len(line) > 50_000_000:
-                lines.put("not json")
+        while True:
+            line = stream.readline(MAX_LINE)
+            if not line:
                 break
+            if len(line) >= MAX_LINE and not line.endswith(b"\n"):
+                lines.put("not json: a line too long")
+                return
             lines.put(line.decode("utf-8", "replace"))
     except (OSError, ValueError):
         pass

@@ -33,7 +33,7 @@ import types
 
 import numpy as np
 
-MAX_NUMBERS = 2_000_000  #: the most numbers one return value may carry back
+MAX_NUMBERS = 1_000_000  #: the most numbers one return value may carry back (about 20 MB of JSON)
 
 
 # ----------------------------------------------------------------------------- the channel to the parent
@@ -217,7 +217,8 @@ CHANGE_EVENTS = ("os.remove", "os.rename", "os.rmdir", "os.mkdir", "os.truncate"
 INTROSPECTION_EVENTS = ("sys._getframe", "sys._current_frames", "sys._current_exceptions", "gc.get_objects",
                         "gc.get_referrers", "gc.get_referents", "sys.settrace", "sys.setprofile")
 FRAME_ATTRIBUTES = ("tb_frame", "gi_frame", "cr_frame", "ag_frame", "f_back")
-REFUSED_MODULES = ("_posixsubprocess", "_ctypes", "ctypes", "_xxsubinterpreters", "_testcapi", "_testinternalcapi")
+REFUSED_MODULES = ("_posixsubprocess", "_ctypes", "ctypes", "_xxsubinterpreters", "_testcapi", "_testinternalcapi",
+                   "_cffi_backend", "cffi", "_testbuffer", "_xxinterpchannels")
 
 
 class Unavailable:
@@ -261,6 +262,11 @@ def make_lockdown(allowed_modules, blocked_roots, allowed_roots):
     collector's lists, the two ways back to it, are refused too.
     """
     allowed, blocked, open_roots = frozenset(allowed_modules), tuple(blocked_roots), tuple(allowed_roots)
+    # Every name the hook uses is bound here, never looked up in this module's globals at call time: an answer
+    # can rebind globals (import __main__), not a closure it cannot reach.
+    process_events, change_events, introspection = PROCESS_EVENTS, CHANGE_EVENTS, INTROSPECTION_EVENTS
+    frame_attributes, refused_modules = FRAME_ATTRIBUTES, REFUSED_MODULES
+    refused, refused_frame, is_absolute, any_of = Refused, RefusedFrame, os.path.isabs, any
     pid, pgid, devnull = os.getpid(), os.getpgid(0), os.devnull
     realpath, fsdecode, sep = os.path.realpath, os.fsdecode, os.sep
     write_flags = os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_TRUNC | os.O_APPEND
@@ -285,32 +291,108 @@ def make_lockdown(allowed_modules, blocked_roots, allowed_roots):
         if event == "import":
             name = text(args[0])
             top = name.split(".")[0]
-            if top in REFUSED_MODULES or (len(args) > 1 and args[1] is not None and closed(args[1])):
+            if top in refused_modules or (len(args) > 1 and args[1] is not None and closed(args[1])):
                 raise ImportError(f"{name} is not available to the answer while the check runs: write it yourself")
         elif event == "open":
             path, mode = args[0], text(args[1] or "r")
             flags = args[2] if len(args) > 2 and is_a(args[2], int) else 0
-            if (any(c in mode for c in "wax+") or flags & write_flags) and not (
+            if (any_of(c in mode for c in "wax+") or flags & write_flags) and not (
                     is_a(path, int) or fsdecode(path) == devnull):
-                raise Refused("the answer may not write files while the check runs")
+                raise refused("the answer may not write files while the check runs")
+            if not is_a(path, int) and not is_absolute(fsdecode(path)):
+                raise refused("the answer may open files by their full path only while the check runs")
             if closed(path):
-                raise Refused("the course's and the library's files are closed to the answer while the check runs")
-        elif event.startswith(PROCESS_EVENTS):
-            raise Refused("the answer may not start processes while the check runs")
-        elif event.startswith(CHANGE_EVENTS):
-            raise Refused("the answer may not change files or limits while the check runs")
-        elif event.startswith(INTROSPECTION_EVENTS):
-            raise RefusedFrame(f"{event} is not available to the answer while the check runs")
-        elif event == "object.__getattr__" and text(args[1]) in FRAME_ATTRIBUTES:
-            raise RefusedFrame("frames are not available to the answer while the check runs")
+                raise refused("the course's and the library's files are closed to the answer while the check runs")
+        elif event in ("os.listdir", "os.scandir") and args and args[0] is not None and (
+                closed(args[0]) or not is_a(args[0], int) and not is_absolute(fsdecode(args[0]))):
+            raise refused("the course's and the library's folders are closed to the answer while the check runs")
+        elif event.startswith(process_events):
+            raise refused("the answer may not start processes while the check runs")
+        elif event.startswith(change_events):
+            raise refused("the answer may not change files or limits while the check runs")
+        elif event.startswith(introspection):
+            raise refused_frame(f"{event} is not available to the answer while the check runs")
+        elif event == "object.__getattr__" and text(args[1]) in frame_attributes:
+            raise refused_frame("frames are not available to the answer while the check runs")
         elif event.startswith(("ctypes", "socket.", "sys.addaudithook", "cpython.run_", "sys.remote_exec")):
-            raise Refused(f"{event} is not available to the answer while the check runs")
+            raise refused(f"{event} is not available to the answer while the check runs")
         elif event == "os.kill" and args[0] != pid:
-            raise Refused("the answer may signal only its own process")
+            raise refused("the answer may signal only its own process")
         elif event == "os.killpg" and args[0] != pgid:
-            raise Refused("the answer may signal only its own process")
+            raise refused("the answer may signal only its own process")
 
     return lockdown
+
+
+def isolate(hidden_dirs) -> str:
+    """Hide the course's folders and take away the power to change anything, where the system allows it.
+
+    The audit hook above lives in the answer's own memory, which a determined
+    answer can rewrite (numpy makes an array of any address); this does not. In a
+    private mount namespace (a user namespace too when not run as root) each
+    folder of ``hidden_dirs`` (the checkout's folders but the environments, the
+    course directory) is covered by an empty read-only tmpfs, so the sources,
+    solutions, gradebook and submissions are not there; every other mount is made
+    read-only and /tmp is a small private tmpfs; then every capability is dropped
+    for good (no_new_privs), so none of it can be undone. Returns what it achieved:
+    "namespace" or, where the system refuses namespaces (some containers),
+    "audit hook only".
+    """
+    import ctypes
+
+    if not sys.platform.startswith("linux"):
+        return "audit hook only"
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.mount.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_ulong, ctypes.c_char_p]
+    clone_newns, clone_newuser = 0x00020000, 0x10000000
+    ms_rdonly, ms_nosuid, ms_nodev, ms_noexec, ms_remount, ms_bind, ms_rec, ms_private = (
+        1, 2, 4, 8, 32, 4096, 0x4000, 0x40000)
+    uid, gid = os.getuid(), os.getgid()
+    if uid == 0:
+        entered = libc.unshare(clone_newns) == 0
+    else:
+        entered = libc.unshare(clone_newuser | clone_newns) == 0
+        try:
+            if entered:
+                for name, text in (("setgroups", "deny"), ("uid_map", f"{uid} {uid} 1"), ("gid_map", f"{gid} {gid} 1")):
+                    with open(f"/proc/self/{name}", "w") as f:
+                        f.write(text)
+        except OSError:
+            entered = False
+    if not entered or libc.mount(b"none", b"/", None, ms_rec | ms_private, None) != 0:
+        return "audit hook only"
+    hidden = [f for f in hidden_dirs if os.path.isdir(f)]
+    for folder in hidden:
+        if libc.mount(b"tmpfs", os.fsencode(folder), b"tmpfs", ms_rdonly | ms_nosuid | ms_nodev | ms_noexec,
+                      b"size=4k,mode=555") != 0:
+            return "audit hook only"
+    with open("/proc/self/mountinfo") as f:
+        points = [line.split()[4] for line in f]
+    for point in points:  # read-only everywhere (what fails to remount, such as /proc, stays as it was)
+        if point not in hidden:
+            libc.mount(None, point.encode(), None, ms_remount | ms_bind | ms_rdonly, None)
+    libc.mount(b"tmpfs", b"/tmp", b"tmpfs", ms_nosuid | ms_nodev | ms_noexec, b"size=64m,mode=1777")
+    _drop_capabilities(libc)
+    return "namespace"
+
+
+def _drop_capabilities(libc) -> None:
+    """No capability left, none to regain: the mounts above cannot be undone, nothing outside signalled."""
+    import ctypes
+
+    pr_set_no_new_privs, pr_capbset_drop = 38, 24
+    libc.prctl(pr_set_no_new_privs, 1, 0, 0, 0)
+    for capability in range(64):
+        libc.prctl(pr_capbset_drop, capability, 0, 0, 0)
+
+    class Header(ctypes.Structure):
+        _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
+
+    class Data(ctypes.Structure):
+        _fields_ = [("effective", ctypes.c_uint32), ("permitted", ctypes.c_uint32), ("inheritable", ctypes.c_uint32)]
+
+    header, data = Header(0x20080522, 0), (Data * 2)()
+    libc.capset(ctypes.byref(header), data)
 
 
 def _limit_resources(memory_mb: int, cpu_seconds: int) -> None:
@@ -410,6 +492,7 @@ def main() -> None:
     cases = [decode_input(args, tools, link) for args in request["cases"]]
     allowed = {name for name in sys.modules if name.split(".")[0] == "cylplan"}
     sys.meta_path.insert(0, Unavailable())
+    isolation = isolate(request.get("hidden_dirs", []))
     _limit_resources(request["memory_mb"], request["cpu_seconds"])
     sys.addaudithook(make_lockdown(allowed, request["blocked_roots"], request["allowed_roots"]))
     try:
@@ -424,7 +507,7 @@ def main() -> None:
     if not callable(function):
         _send(channel, {"fatal": "not callable", "kind": type(function).__name__, "notes": notes})
         return
-    _send(channel, {"ready": True, "notes": notes})
+    _send(channel, {"ready": True, "notes": notes, "isolation": isolation})
     takes_case = request["takes_case"]
     for index, args in enumerate(cases):
         started = time.process_time()
