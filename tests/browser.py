@@ -264,3 +264,10 @@ def scroll_parent_top(page, element) -> float:
 def camera_distance(page, viewer) -> float:
     return page.evaluate("(f) => f.cylplanViewer.camera.position.distanceTo(f.cylplanViewer.controls.target)",
                          viewer.element_handle())
+
+
+def keep_screenshot(page, name: str) -> None:
+    """Where CYLPLAN_SHOTS_DIR is set, keep what the student saw (for a person to look at)."""
+    folder = os.environ.get("CYLPLAN_SHOTS_DIR")
+    if folder:
+        page.screenshot(path=str(pathlib.Path(folder) / f"{name}.png"), full_page=True)

@@ -156,8 +156,11 @@ def _signals_raise():
 
 
 @contextlib.contextmanager
-def jupyterhub(root: pathlib.Path, users=(), notebooks=(), timeout: float = 60):
-    """Start a Hub serving each of ``users`` a home with ``notebooks``; yield a ``Hub``; end it and all under it."""
+def jupyterhub(root: pathlib.Path, users=(), notebooks=(), timeout: float = 60, extra_config: str = ""):
+    """Start a Hub serving each of ``users`` a home with ``notebooks``; yield a ``Hub``; end it and all under it.
+
+    ``extra_config``: lines appended to the Hub's configuration (for example the course's exchange).
+    """
     require_hub()
     root = pathlib.Path(root)
     root.mkdir(parents=True, exist_ok=True)
@@ -170,7 +173,7 @@ def jupyterhub(root: pathlib.Path, users=(), notebooks=(), timeout: float = 60):
         pid_file=str(root / "jupyterhub.pid"), proxy_pid_file=str(root / "proxy.pid"),
         home_template=str(root / "home" / "{username}"), singleuser=str(BIN / "jupyterhub-singleuser"),
         args=["--allow-root"] if os.geteuid() == 0 else [], service=SERVICE, token=token)
-    (root / "jupyterhub_config.py").write_text(config)
+    (root / "jupyterhub_config.py").write_text(config + extra_config)
     env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
     log = open(root / "hub.log", "w")
     with _signals_raise():

@@ -151,7 +151,7 @@ def test_the_instructor_flow_as_written(course):
         assert float(alice["score"]) == float(alice["max_score"]) > 0, alice
         assert float(bob["score"]) < float(bob["max_score"]), bob
         assert float(by[(assignment, "mallory")]["score"]) == 0.0, by[(assignment, "mallory")]
-    feedback = next((course / "feedback" / "bob" / "lesson-01-kinematics").glob("*.html")).read_text()
+    feedback = " ".join(next((course / "feedback" / "bob" / "lesson-01-kinematics").glob("*.html")).read_text().split())
     assert "not yet" in feedback and "drop a3 is missing" in feedback  # the checker's sentence reaches the student
-    cheat = next((course / "feedback" / "mallory" / "lesson-01-kinematics").glob("*.html")).read_text()
+    cheat = " ".join(next((course / "feedback" / "mallory" / "lesson-01-kinematics").glob("*.html")).read_text().split())
     assert "sys._getframe is not available" in cheat

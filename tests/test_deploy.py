@@ -691,8 +691,8 @@ def test_jupyter_server_reads_the_kernel_culling_file(tmp_path):
     from jupyter_server.services.kernels.kernelmanager import MappingKernelManager
 
     _, additions = chart_yaml_blocks()
-    [files] = [a["singleuser"]["extraFiles"] for a in additions if "extraFiles" in a.get("singleuser", {})]
-    [entry] = [f for f in files.values() if "MappingKernelManager" in f.get("data", {})]
+    files = [f for a in additions for f in a.get("singleuser", {}).get("extraFiles", {}).values()]
+    [entry] = [f for f in files if "MappingKernelManager" in f.get("data", {})]
     mount = pathlib.PurePosixPath(entry["mountPath"])
     assert mount.name == "jupyter_server_config.json", f"Jupyter Server reads no config from {mount}"
     assert mount.parent == pathlib.PurePosixPath("/usr/local/etc/jupyter"), mount
@@ -728,3 +728,21 @@ def test_binders_postbuild_installs_the_lab_settings_make_lab_installs(tmp_path)
     assert installed.read_text() == (ROOT / "overrides.json").read_text()
     settings = json.loads(installed.read_text())
     assert settings["@jupyter-widgets/jupyterlab-manager:plugin"]["saveState"] is True
+
+
+def test_the_exchange_addition_names_the_course_and_the_mounted_exchange(tmp_path):
+    """The nbgrader config the exchange addition mounts is read by nbgrader and names the mounted folder."""
+    from jupyter_core.paths import SYSTEM_CONFIG_PATH
+
+    _, additions = chart_yaml_blocks()
+    storage = [a["singleuser"]["storage"] for a in additions if "storage" in a.get("singleuser", {})]
+    [mount] = [m["mountPath"] for s in storage for m in s["extraVolumeMounts"]]
+    files = [f for a in additions for f in a.get("singleuser", {}).get("extraFiles", {}).values()]
+    [config] = [f for f in files if f["mountPath"].endswith("nbgrader_config.py")]
+    assert str(pathlib.PurePosixPath(config["mountPath"]).parent) in SYSTEM_CONFIG_PATH
+    path = tmp_path / "nbgrader_config.py"
+    path.write_text(config["stringData"])
+    from traitlets.config.loader import PyFileConfigLoader
+
+    loaded = PyFileConfigLoader(path.name, str(tmp_path)).load_config()
+    assert loaded.Exchange.root == mount and loaded.CourseDirectory.course_id == "cylplan"

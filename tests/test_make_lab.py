@@ -23,7 +23,7 @@ import urllib.request
 import pytest
 
 from . import doors
-from .browser import accept_kernel_dialog, browser, free_port, require_chromium, run_all_cells
+from .browser import accept_kernel_dialog, browser, free_port, keep_screenshot, require_chromium, run_all_cells
 
 pytestmark = pytest.mark.integration
 
@@ -93,13 +93,6 @@ def lab(tmp_path_factory):
 def wait_until_run(page, timeout_ms: int = 240_000) -> None:
     page.wait_for_function(ALL_RAN, timeout=timeout_ms)
     page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=timeout_ms)
-
-
-def keep_screenshot(page, name: str) -> None:
-    """Where CYLPLAN_SHOTS_DIR is set, keep what the student saw (for a person to look at)."""
-    folder = os.environ.get("CYLPLAN_SHOTS_DIR")
-    if folder:
-        page.screenshot(path=str(pathlib.Path(folder) / f"{name}.png"))
 
 
 def errors_in_page(page) -> list[str]:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import math
+import textwrap
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -48,8 +49,10 @@ class Feedback:
         return round(float(self.score) * float(max_points), 4)
 
     def __str__(self) -> str:
+        """The sentence as a student reads it, wrapped to 100 columns (nbgrader's feedback does not wrap)."""
         mark = "passed" if self.passed else ("not attempted" if not self.attempted else "not yet")
-        return f"[{self.exercise}] {mark}: {self.message}"
+        return textwrap.fill(f"[{self.exercise}] {mark}: {self.message}", width=100, subsequent_indent="    ",
+                             break_long_words=False, break_on_hyphens=False)
 
     def _repr_pretty_(self, printer, cycle):
         printer.text(str(self))
