@@ -140,7 +140,8 @@ def test_the_instructor_flow_as_written(course):
     for assignment in ASSIGNMENTS:
         submit(course, "alice", assignment, wrong=False)
         submit(course, "bob", assignment, wrong=True)
-        submit(course, "mallory", assignment, wrong=True, cheat=True)
+        if assignment == ASSIGNMENTS[0]:  # one cheat through autograde (tests/test_lessons.py tries them all)
+            submit(course, "mallory", assignment, wrong=True, cheat=True)
     script = [*lines[:-1], *every, lines[-1]]
     done = doors.shell(" && ".join(script), course.parent, instructor_env(course.parent.parent / "home"), timeout=1200)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
@@ -150,7 +151,8 @@ def test_the_instructor_flow_as_written(course):
         alice, bob = by[(assignment, "alice")], by[(assignment, "bob")]
         assert float(alice["score"]) == float(alice["max_score"]) > 0, alice
         assert float(bob["score"]) < float(bob["max_score"]), bob
-        assert float(by[(assignment, "mallory")]["score"]) == 0.0, by[(assignment, "mallory")]
+        if (assignment, "mallory") in by:
+            assert float(by[(assignment, "mallory")]["score"]) == 0.0, by[(assignment, "mallory")]
     feedback = " ".join(next((course / "feedback" / "bob" / "lesson-01-kinematics").glob("*.html")).read_text().split())
     assert "not yet" in feedback and "drop a3 is missing" in feedback  # the checker's sentence reaches the student
     cheat = " ".join(next((course / "feedback" / "mallory" / "lesson-01-kinematics").glob("*.html")).read_text().split())

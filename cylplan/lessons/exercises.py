@@ -849,12 +849,9 @@ def _resample_validate(got, want, joints_in, max_speed, rate_hz):
     too_many = f"{len(got)} sets where {len(want)} would do: subdivide only as much as the speed limits need"
     if len(got) > 100 * len(want) + 1000:  # far too many to compare row by row: say so first
         return too_many
-    problem = _off_the_lines(got, q)
-    if problem:
-        return problem
     if len(got) > 3 * len(want) + 3:
         return too_many
-    return None
+    return _off_the_lines(got, q)
 
 
 def _off_the_lines(got, q) -> str | None:

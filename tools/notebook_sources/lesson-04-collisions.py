@@ -153,7 +153,8 @@ feedback.points(2)
 # %% solution="rank_by_eq23"
 def rank_by_eq23(p_h, p_g, points):
     ### BEGIN SOLUTION
-    p_h, v = np.asarray(p_h, dtype=float), np.asarray(p_g, dtype=float) - np.asarray(p_h, dtype=float)
+    p_h = np.asarray(p_h, dtype=float)
+    v = np.asarray(p_g, dtype=float) - p_h
     t = [(np.asarray(p, dtype=float) - p_h) @ v / (v @ v) for p in points]
     return [int(i) for i in np.argsort(t, kind="stable")]
     ### END SOLUTION

@@ -92,7 +92,7 @@ def stream(send, joint_sets):
             reply = send(frame(seq, kind, fields))
             seq = (seq + 1) % 65536
             if reply is None:
-                continue  # lost: send it again (a SET keeps its index, so it moves once)
+                continue  # lost: send again (a SET keeps its index: it moves once)
             parts = reply.split(b"*")[0].lstrip(b"$").decode("ascii").split(",")
             if parts[1] == "NAK" and parts[-1] == "checksum":
                 continue  # damaged on the way: send it again
@@ -105,7 +105,8 @@ def stream(send, joint_sets):
     ask("BEG")
     done = 0
     for index, q in enumerate(joint_sets):
-        wire = [round(q[0] * 180000 / np.pi), round(q[1] * 1000), round(q[2] * 1000), round(q[3] * 180000 / np.pi)]
+        wire = [round(q[0] * 180000 / np.pi), round(q[1] * 1000),
+                round(q[2] * 1000), round(q[3] * 180000 / np.pi)]
         kind, _ = ask("SET", index, *wire)
         if kind != "ACK":
             break  # refused (estop, limits, gap) or the link is gone: stop
