@@ -56,7 +56,7 @@ PYTEST := CYLPLAN_RUNNING_AS_TEST=1 CYLPLAN_EXPECT_COMPILED=$(HAVE_CC) $(PY) -m 
 ## Run the whole suite: library, notebooks (nbval), lessons, browser, hardware, Hub and firmware tests, in
 ## the environment `make lab` builds; then the tests that need OMPL, with the bench extra on PYTHONPATH.
 test: $(STAMP) $(HUB_PROXY) $(BENCH_EXTRA)/.installed
-	$(PYTEST) -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder --durations=15 --nbval-lax --nbval-current-env -m "not ompl" \
+	$(PYTEST) -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder --durations=15 --nbval-lax --nbval-current-env -m "not ompl and not guide" \
 	  tests notebooks lessons
 	PYTHONPATH=$(CURDIR)/$(BENCH_EXTRA) $(PYTEST) -m ompl --durations=5 tests
 

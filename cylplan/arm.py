@@ -49,6 +49,17 @@ class WorkspaceBounds:
     q1_max: float
 
 
+def _two_numbers(field_name: str, value: object) -> tuple[float, float]:
+    """[low, high] as two floats, or a SceneError naming the field (not a TypeError from unpacking)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:  # type: ignore[arg-type]
+        raise SceneError(field_name, value, "must be two numbers [low, high]")
+    try:
+        low, high = (float(v) for v in value)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise SceneError(field_name, value, "must be two numbers [low, high]") from None
+    return low, high
+
+
 class ArmGeometry:
     """An arm's numbers as plain floats, and its one-configuration kinematics (``Arm.geometry``).
 
@@ -150,7 +161,7 @@ class Arm:
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
                 raise SceneError(f"arm.{name}", value, "must be a finite number of millimetres")
         for name in ("q1_limits", "q2_limits", "q3_limits", "q4_limits"):
-            low, high = (float(v) for v in getattr(self, name))
+            low, high = _two_numbers(f"arm.{name}", getattr(self, name))
             if not (math.isfinite(low) and math.isfinite(high) and low < high):
                 raise SceneError(f"arm.{name}", (low, high), "must be two finite numbers [low, high] with low < high")
             object.__setattr__(self, name, (low, high))

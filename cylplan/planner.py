@@ -410,19 +410,26 @@ def _array_of_rows(value: object, width: int, field_name: str, form: str, max_ro
     return np.array(value, dtype=float).reshape(len(value), width)
 
 
-def plan(scene: Scene, arm: Arm | None = None, params: PlannerParams | None = None, seed: SupportsIndex = 0) -> Plan:
+def plan(scene: object, arm: object = None, params: object = None, seed: SupportsIndex = 0) -> Plan:
     """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path.
 
     Parameters outside their bounds (``PARAMETER_BOUNDS``, ``PlannerParams.check_for``)
-    and seeds outside [0, 2**128 - 1] raise ``ParameterError``.
+    and seeds outside [0, 2**128 - 1] raise ``ParameterError``, as does an argument of
+    the wrong kind (the arguments are typed ``object`` so that the compiled module's
+    own type check does not answer with a bare TypeError first).
     """
     checked_seed = check_seed(seed)
-    arm = arm or scene.arm
-    params = params or PlannerParams()
-    if not isinstance(params, PlannerParams):
-        raise ParameterError("params", _shown(params), "must be a cylplan.PlannerParams")
-    params.check_for(scene, arm)
-    return _plan(scene, arm, params, checked_seed, cull=True)
+    if not isinstance(scene, Scene):
+        raise ParameterError("scene", _shown(scene), "must be a cylplan.Scene (Scene.example(name), Scene.load(path) "
+                                                     "or random_scene(seed))")
+    if arm is not None and not isinstance(arm, Arm):
+        raise ParameterError("arm", _shown(arm), "must be a cylplan.Arm or None (then the scene's arm)")
+    if params is not None and not isinstance(params, PlannerParams):
+        raise ParameterError("params", _shown(params), "must be a cylplan.PlannerParams or None (the defaults)")
+    the_arm = arm if isinstance(arm, Arm) else scene.arm
+    the_params = params if isinstance(params, PlannerParams) else PlannerParams()
+    the_params.check_for(scene, the_arm)
+    return _plan(scene, the_arm, the_params, checked_seed, cull=True)
 
 
 def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) -> Plan:

@@ -166,7 +166,7 @@ class Scene:
     @classmethod
     def example(cls, name: str) -> "Scene":
         """One of the shipped scenes, by name (see ``Scene.examples()``)."""
-        if name not in cls.examples():
+        if not isinstance(name, str) or name not in cls.examples():
             raise SceneError("name", name, f"must be one of the shipped examples {cls.examples()}")
         return cls.load(EXAMPLES / f"{name}.json")
 
@@ -496,13 +496,21 @@ def random_scene(seed: int, hard: bool = False, arm: Arm | None = None, max_trie
     included). With ``hard=True`` only scenes whose straight start→goal motion
     collides are kept. The same seed gives the same scene.
     """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2 ** 63:
+        raise SceneError("seed", seed, "must be a whole number in [0, 2**63)")
+    if not isinstance(hard, (bool, np.bool_)):
+        raise SceneError("hard", hard, "must be True or False")
+    if arm is not None and not isinstance(arm, Arm):
+        raise SceneError("arm", arm, "must be a cylplan.Arm or None")
+    if isinstance(max_tries, bool) or not isinstance(max_tries, (int, np.integer)) or not 1 <= max_tries <= 10 ** 7:
+        raise SceneError("max_tries", max_tries, "must be a whole number in [1, 10**7]")
     arm = arm or Arm()
-    rng = np.random.default_rng(seed)
-    for _ in range(max_tries):
-        scene = _try_random_scene(rng, arm, hard)
+    rng = np.random.default_rng(int(seed))
+    for _ in range(int(max_tries)):
+        scene = _try_random_scene(rng, arm, bool(hard))
         if scene is not None:
             return scene.replace(name=f"random-{'hard-' if hard else ''}{seed}")
-    raise RuntimeError(f"no random scene found in {max_tries} tries for seed {seed}")
+    raise SceneError("max_tries", max_tries, f"found no scene for seed {seed}: allow more tries or take another seed")
 
 
 def _random_workspace_points(rng, arm: Arm, n: int) -> np.ndarray:

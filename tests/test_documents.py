@@ -293,9 +293,19 @@ def test_the_bench_extra_installs_and_is_found(tmp_path):
 
 
 def test_the_instructor_guide_commands_run(tmp_path):
+    """The guide's pytest line, as written; `make test` leaves the tests it selects (marked guide) to it."""
     line = next(c for c in inline_commands("lessons/INSTRUCTOR.md") if c.startswith("python -m pytest"))
     done = doors.shell(line + " -p no:cacheprovider", ROOT, doors.user_env(home=tmp_path / "home"), timeout=600)
     assert done.returncode == 0 and " passed" in done.stdout, done.stdout[-2000:]
+    ran = int(re.search(r"(\d+) passed", done.stdout).group(1))
+    import cylplan.lessons
+
+    assert ran >= len(cylplan.lessons.exercises()) + 1, done.stdout[-500:]  # every exercise's mistakes
+    marked = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-m", "guide", "-p",
+                             "no:cacheprovider", "tests/test_lessons.py"], cwd=ROOT, capture_output=True, text=True,
+                            timeout=120)
+    assert f"{ran}/" in marked.stdout or f"{ran} tests collected" in marked.stdout or \
+        marked.stdout.count("::") == ran, marked.stdout[-500:]  # what make test leaves out, the guide's line runs
 
 
 def test_build_notebooks_rebuilds_a_notebook_as_committed(tmp_path):

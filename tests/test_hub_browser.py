@@ -254,8 +254,7 @@ def course_round_trip(hub, pages: dict, course: pathlib.Path) -> None:
     answers = {"ada": {"fk": solution("fk"), "ik": solution("ik")},   # right
                "grace": {"fk": solution("fk"), "ik": PARTLY},         # partly right: q1 wrapped by % 2π
                "alan": {"fk": CHEAT}}                                 # a cheat
-    for user, page in pages.items():
-        page.goto(f"{hub.url}/user/{user}/lab?reset")
+    for user, page in pages.items():  # each in the Lab they have open
         assignments_panel(page)
         page.locator("button", has_text="Fetch").first.click()
         wait_for(lambda: (hub.home(user) / ASSIGNMENT / f"{ASSIGNMENT}.ipynb").exists(), 60, f"{user}'s fetch")
@@ -265,8 +264,6 @@ def course_round_trip(hub, pages: dict, course: pathlib.Path) -> None:
     instructor(course, *lines[2:])
     scores = {}
     for user, page in pages.items():
-        page.reload()
-        assignments_panel(page)
         page.locator("button", has_text="Fetch Feedback").first.click()
         wait_for(lambda: list(hub.home(user).glob(f"{ASSIGNMENT}/feedback/*/{ASSIGNMENT}.html")), 60,
                  f"{user}'s feedback")

@@ -406,6 +406,7 @@ WRONG = {
 }
 
 
+@pytest.mark.guide  # `python -m pytest tests/test_lessons.py -k mistake`, in INSTRUCTOR.md, runs these
 @pytest.mark.parametrize("name", exercises())
 def test_each_targeted_mistake_scores_at_most_half_and_is_told_only_what_it_did(name):
     assert len(WRONG[name]) >= 3
@@ -422,6 +423,7 @@ def test_each_targeted_mistake_scores_at_most_half_and_is_told_only_what_it_did(
         assert "Traceback" not in feedback.message
 
 
+@pytest.mark.guide
 def test_a_different_mistake_is_not_given_a_wrong_diagnosis():
     """The misdiagnoses a reviewer found: each answer makes a mistake other than the one it was told."""
     wrapped = graded("in_workspace", in_workspace_mod_tau)
