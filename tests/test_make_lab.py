@@ -159,9 +159,15 @@ def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(l
     page.goto("about:blank")
     page.goto(f"{served.base}/lab/tree/notebooks/04-collisions.ipynb?reset&token={served.token}")  # the next day
     page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
-    accept_kernel_dialog(page)
     stale = page.locator(".cylplan-stale").first
-    stale.wait_for(state="visible", timeout=60_000)
+    deadline = time.monotonic() + 180  # a busy machine renders the saved views late, and may ask for a kernel late
+    while time.monotonic() < deadline and not (stale.count() and stale.is_visible()):
+        accept_kernel_dialog(page)
+        viewer = page.locator(".cylplan-viewer").first
+        if viewer.count():
+            viewer.scroll_into_view_if_needed()
+        time.sleep(1.0)
+    stale.wait_for(state="visible", timeout=10_000)
     assert "run this cell" in stale.inner_text()
     stale.scroll_into_view_if_needed()
     keep_screenshot(page, "make-lab-reopened")

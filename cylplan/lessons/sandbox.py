@@ -215,12 +215,14 @@ def _hidden_dirs() -> list[str]:
     """The folders the answer's process must not see: the checkout's (but its environments), and this one's."""
     hidden = {os.path.realpath(PACKAGE_DIR), os.path.realpath(os.getcwd())}
     checkout = os.path.dirname(os.path.realpath(PACKAGE_DIR))
-    keep = {os.path.realpath(p) for p in (sys.prefix, sys.exec_prefix, os.path.dirname(np.__file__))}
+    keep = {os.path.realpath(p) for p in (sys.prefix, sys.exec_prefix, sys.base_prefix, sys.base_exec_prefix,
+                                          os.path.dirname(np.__file__), os.path.dirname(os.__file__),
+                                          *[entry for entry in sys.path if os.path.isabs(entry)])}
     if os.path.exists(os.path.join(checkout, "pyproject.toml")):
         for entry in os.scandir(checkout):
             path = os.path.realpath(entry.path)
-            if entry.is_dir() and not any(k == path or k.startswith(path + os.sep) or path.startswith(k + os.sep)
-                                          for k in keep) and entry.name not in (".bench-extra", ".hub-node"):
+            if entry.is_dir() and not any(k == path or k.startswith(path + os.sep) for k in keep) \
+                    and entry.name not in (".bench-extra", ".hub-node"):
                 hidden.add(path)
     # never a folder that holds the environment, the interpreter or the filesystem's root
     return sorted(h for h in hidden if h != os.sep and not any(k.startswith(h + os.sep) or k == h for k in keep))
