@@ -748,10 +748,11 @@ def test_the_answers_process_sees_no_course_files_and_changes_nothing():
     if probe.isolation != "namespace":
         pytest.skip(f"this system refuses namespaces: {probe.isolation}")
     code = f"""
-import json, os, sys
-sys.path.insert(0, {str(ROOT / 'cylplan' / 'lessons')!r})
-import sandbox_child
+import importlib.util, json, os, sys
 from cylplan.lessons import sandbox
+spec = importlib.util.spec_from_file_location("sandbox_child", sandbox.CHILD)
+sandbox_child = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(sandbox_child)
 state = sandbox_child.isolate(sandbox._hidden_dirs())
 found = {{"state": state, "source": os.path.exists({str(ROOT / 'lessons' / 'source')!r}),
           "package": os.path.exists({str(ROOT / 'cylplan' / 'virtual_goal.py')!r})}}
