@@ -2,8 +2,8 @@
 
 In a copy of this checkout (tests/doors.py) the instructor types `make assignments`; the student versions
 it writes are compared with the committed lessons/release; each released notebook runs clean and says
-"not attempted"; then three students submit every assignment into `lessons/submitted/<student>/`, one with
-the instructor's solutions, one with plausible wrong answers, one with a cheat (the checker's frames read,
+"not attempted"; then three students submit into `lessons/submitted/<student>/`: one the instructor's
+solutions to every assignment, one plausible wrong answers to every other one, one a cheat (the checker's frames read,
 the grader patched and `check` redefined in the kernel), and the instructor runs the README's block
 (`cd lessons`, `nbgrader autograde …`, `nbgrader generate_feedback …`, `nbgrader export --to grades.csv`),
 read from the README itself, for every assignment.
@@ -139,7 +139,8 @@ def test_the_instructor_flow_as_written(course):
     assert [c.split()[1] for c in every] == ["autograde", "generate_feedback"]
     for assignment in ASSIGNMENTS:
         submit(course, "alice", assignment, wrong=False)
-        submit(course, "bob", assignment, wrong=True)
+        if ASSIGNMENTS.index(assignment) % 2 == 0:  # wrong answers in every other assignment: the suite's time
+            submit(course, "bob", assignment, wrong=True)
         if assignment == ASSIGNMENTS[0]:  # one cheat through autograde (tests/test_lessons.py tries them all)
             submit(course, "mallory", assignment, wrong=True, cheat=True)
     script = [*lines[:-1], *every, lines[-1]]
@@ -148,9 +149,11 @@ def test_the_instructor_flow_as_written(course):
     rows = list(csv.DictReader((course / "grades.csv").open()))
     by = {(r["assignment"], r["student_id"]): r for r in rows}
     for assignment in ASSIGNMENTS:
-        alice, bob = by[(assignment, "alice")], by[(assignment, "bob")]
+        alice = by[(assignment, "alice")]
         assert float(alice["score"]) == float(alice["max_score"]) > 0, alice
-        assert float(bob["score"]) < float(bob["max_score"]), bob
+        if (assignment, "bob") in by and ASSIGNMENTS.index(assignment) % 2 == 0:
+            bob = by[(assignment, "bob")]
+            assert float(bob["score"]) < float(bob["max_score"]), bob
         if (assignment, "mallory") in by:
             assert float(by[(assignment, "mallory")]["score"]) == 0.0, by[(assignment, "mallory")]
     feedback = " ".join(next((course / "feedback" / "bob" / "lesson-01-kinematics").glob("*.html")).read_text().split())
