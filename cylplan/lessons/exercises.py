@@ -18,7 +18,8 @@ from .. import virtual_goal as vg
 from ..arm import Arm
 from ..obstacles import as_array
 from . import sandbox
-from .harness import (ARMS, Case, Exercise, Mistake, WrongType, boolean, close, same, scalar_or_none, vector)
+from .harness import (ARMS, Case, Exercise, Mistake, WrongType, _kind, boolean, close, same, scalar_or_none,
+                      vector)
 
 TAU = 2 * math.pi
 
@@ -1062,12 +1063,8 @@ def _ranking(value):
     try:
         order = [int(v) for v in value]
     except (TypeError, ValueError):
-        raise WrongType(f"returned {_kind_of(value)}; it should return a list of the obstacles' indices") from None
+        raise WrongType(f"returned {_kind(value)}; it should return a list of the obstacles' indices") from None
     return order
-
-
-def _kind_of(value) -> str:
-    return "None" if value is None else type(value).__name__
 
 
 RANK_BY_EQ23 = Exercise(
@@ -1262,9 +1259,7 @@ class _Controller:
         return reply
 
     def expected_count(self) -> int:
-        if self.faults.get("version"):
-            return 0
-        return self.faults["estop"] if "estop" in self.faults else len(self.sets)
+        return _acknowledged(len(self.sets), self.faults)
 
     def verdict(self, got) -> str | None:
         if not self.kinds or self.kinds[0] != "HEL":
@@ -1328,8 +1323,15 @@ def _stream_cases(seed: int = 0):
     return cases
 
 
+def _acknowledged(n_sets: int, faults: dict) -> int:
+    """How many sets a right stream gets acknowledged: none from another version, those before an e-stop."""
+    if faults.get("version"):
+        return 0
+    return faults.get("estop", n_sets)
+
+
 def _stream_expected(link, sets, faults):
-    return _Controller(sets, faults).expected_count()  # faults: the case's hidden part
+    return _acknowledged(len(sets), faults)  # faults: the case's hidden part (Case.hidden)
 
 
 STREAM = Exercise(
