@@ -154,9 +154,14 @@ def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(l
     state = json.loads(saved.read_text())["metadata"].get("widgets", {})
     assert "application/vnd.jupyter.widget-state+json" in state, "the Lab `make lab` serves saves no widget state"
 
-    for session in served.api("sessions"):  # the student closes the notebook; its kernel ends
-        served.api(f"sessions/{session['id']}", method="DELETE")
+    # The student closes the tab first, then the kernel ends (an open Lab that saw its kernel die could
+    # autosave the notebook without the widgets' state, which is not what this test is about).
     page.goto("about:blank")
+    for session in served.api("sessions"):
+        served.api(f"sessions/{session['id']}", method="DELETE")
+    models = json.loads(saved.read_text())["metadata"]["widgets"]["application/vnd.jupyter.widget-state+json"]
+    assert any("cylplan-viewer" in json.dumps(m.get("state", {})) for m in models["state"].values()), \
+        "the saved notebook holds no state for the 3-D view"
     page.goto(f"{served.base}/lab/tree/notebooks/04-collisions.ipynb?reset&token={served.token}")  # the next day
     page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
     stale = page.locator(".cylplan-stale").first
@@ -167,7 +172,12 @@ def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(l
         if viewer.count():
             viewer.scroll_into_view_if_needed()
         time.sleep(1.0)
-    stale.wait_for(state="visible", timeout=10_000)
+    if not (stale.count() and stale.is_visible()):
+        keep_screenshot(page, "make-lab-reopened-failed")
+        outputs = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output')]"
+                                ".map(e => e.innerText.slice(0, 200))")
+        raise AssertionError(f"the reopened view never said to run its cell; viewers: "
+                             f"{page.locator('.cylplan-viewer').count()}, outputs: {outputs[:8]}")
     assert "run this cell" in stale.inner_text()
     stale.scroll_into_view_if_needed()
     keep_screenshot(page, "make-lab-reopened")
