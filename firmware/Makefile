@@ -43,7 +43,7 @@ $(BUILD)/host/cylplan-host: host/host_main.c $(CORE) $(MOTION) $(HEADERS)
 	@mkdir -p $(@D)
 	$(HOST_CC) -std=gnu99 -O2 -Wall -Wextra -Werror -DCYL_NAME='"cylplan-host"' -o $@ host/host_main.c $(CORE) $(MOTION)
 
-$(BUILD)/sim/cylplan-sim: sim/cylplan_sim.c config.h
+$(BUILD)/sim/cylplan-sim: sim/cylplan_sim.c sim/ramps14_pins.h config.h
 	@mkdir -p $(@D)
 	$(HOST_CC) -std=gnu99 -O2 -Wall -Wextra -o $@ sim/cylplan_sim.c \
 	  $$(pkg-config --cflags simavr) -lsimavr -lelf -lutil
@@ -58,7 +58,8 @@ flash: $(BUILD)/mega2560/cylplan.hex
 clean:
 	rm -rf $(BUILD)
 
-# The Arduino sketch's copy of the sources (firmware/arduino/cylplan_controller/src, not in git).
+# The Arduino sketch's copy of the sources (firmware/arduino/cylplan_controller/src, committed so that the sketch
+# opens in the Arduino IDE as it is; tests/test_firmware.py checks the copies match). Run after editing them here.
 .PHONY: sketch
 sketch:
 	$(MAKE) -C arduino/cylplan_controller sketch-sources

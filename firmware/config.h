@@ -35,11 +35,20 @@
 /* Speeds are re-planned CYL_PLAN_HZ times a second (CYL_TICK_HZ must be a multiple of it). */
 #define CYL_PLAN_HZ 1000L
 
-/* ---- homing: each joint drives toward its home switch at this speed until the switch closes ---- */
+/* ---- homing (motion.c): one joint at a time, in this order (0 = q1): q3 first (the arm pulls in, away from
+ * the obstacles), then q2 (down), q1, q4. Each joint drives toward its switch from a standstill, speeding up at
+ * its acceleration limit to CYL_HOME_SPEED; backs off at CYL_HOME_SLOW until the switch opens and
+ * CYL_HOME_BACKOFF_STEPS beyond; touches it again at CYL_HOME_SLOW: that is home. ---- */
+#define CYL_HOME_ORDER {2, 1, 0, 3}
 /* The home position of each joint, wire units (where its switch closes: here the low limit). */
 #define CYL_HOME {0L, 0L, 0L, -180000L}
-/* Homing speed, steps per second; homing gives up after the joint's whole range plus this many steps. */
-#define CYL_HOME_SPEED {1500L, 3000L, 3000L, 1500L}
+/* Homing speeds, steps per second: q1 36 deg/s, q2 and q3 25 mm/s, q4 72 deg/s; the slow touch half of that.
+ * The back-off: 2 deg on q1, 1 mm on q2 and q3, 4 deg on q4. */
+#define CYL_HOME_SPEED {720L, 1000L, 1000L, 720L}
+#define CYL_HOME_SLOW {360L, 500L, 500L, 360L}
+#define CYL_HOME_BACKOFF_STEPS 40L
+/* Homing gives up, e-stopped with the joint as its reason, after the joint's whole range plus this many steps
+ * without its switch (at CYL_HOME_SPEED that is the longest homing takes: q3's 23,768 steps in 24 s). */
 #define CYL_HOME_MARGIN_STEPS 400L
 
 /* ---- pins (RAMPS 1.4 on a Mega 2560). STEP pulses high; DIR high moves the joint toward +. ---- */

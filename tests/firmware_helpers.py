@@ -122,8 +122,9 @@ class Controller:
                 self.process.wait(timeout=5)
 
 
-def start(kind: str) -> Controller:
-    """Start one controller on a pty: "emulator", "host" or "avr" (skips or fails without its tools)."""
+def start(kind: str, *sim_args: str) -> Controller:
+    """Start one controller on a pty: "emulator", "host" or "avr" (skips or fails without its tools); for the
+    AVR, ``sim_args`` go to the simulator (a start offset, ``--never-closes J``)."""
     if kind == "emulator":
         return Controller(kind, [sys.executable, "-u", "-m", "cylplan", "emulator", "--pty",
                                  "--parent-pid", str(os.getpid())])
@@ -134,5 +135,6 @@ def start(kind: str) -> Controller:
     if kind == "avr":
         need_simavr()
         make("avr", "sim")
-        return Controller(kind, [str(BUILD / "sim" / "cylplan-sim"), str(BUILD / "mega2560" / "cylplan.elf")])
+        return Controller(kind, [str(BUILD / "sim" / "cylplan-sim"), str(BUILD / "mega2560" / "cylplan.elf"),
+                                 *sim_args])
     raise ValueError(kind)

@@ -71,6 +71,18 @@ class Wire:
         v = self.ask("STA").ints()
         return v[0], v[1], v[2:6]
 
+    def diagnostics(self):
+        frame = self.ask("DIA")
+        assert frame.type == "DIA" and len(frame.fields) == 4, frame
+        return [int(x) for x in frame.fields[:3]] + [frame.fields[3]]
+
+    def until_homed(self, timeout=120.0):
+        """Wait while DIA says the controller homes (the AVR at power-on and after some RES)."""
+        deadline = time.monotonic() + timeout
+        while self.diagnostics()[3] == "homing":
+            assert time.monotonic() < deadline, "the controller never finished homing"
+            time.sleep(0.1)
+
     def settle(self, timeout=30.0):
         """Wait until STA says idle (or e-stopped); return its measured joints."""
         deadline = time.monotonic() + timeout
@@ -88,7 +100,7 @@ class Wire:
 @pytest.fixture
 def wire(controller):
     w = Wire(controller.url)
-    # the AVR homes first and does not read its port meanwhile: wait for its first answer
+    # the AVR's port answers at once, but its joints home first: wait for its first answer, then for homing
     deadline = time.monotonic() + 20
     while True:
         w.seq += 1
@@ -99,6 +111,7 @@ def wire(controller):
         assert time.monotonic() < deadline, "no HEL answer"
     while w.port.in_waiting:  # late answers to the earlier attempts
         w.reply(timeout=0.2)
+    w.until_homed()
     yield w
     w.close()
 
@@ -246,7 +259,7 @@ def test_a_120_byte_line_is_answered_and_a_longer_one_is_dropped_whole(wire):
 def test_estop_stops_refuses_sets_until_res_and_resume_continues(wire):
     lo, hi, _ = limits(wire)
     wire.ask("BEG")
-    assert wire.ask("SET", 0, *middle(wire)).type == "ACK"
+    assert wire.ask("SET", 0, *[int(x) for x in lo + (hi - lo) // 50]).type == "ACK"  # near home (see far_move)
     wire.settle()
     far = [int(x) for x in hi]
     assert wire.ask("SET", 1, *far).type == "ACK"  # a long move...
@@ -260,7 +273,15 @@ def test_estop_stops_refuses_sets_until_res_and_resume_continues(wire):
     for index in (2, 1, 7):
         nak = wire.ask("SET", index, *far)
         assert (nak.type, nak.fields) == ("NAK", (str(index), "estop"))
-    assert wire.ask("RES").ints() == [1]
+    resumed = wire.ask("RES").ints()
+    if resumed == [-1]:  # steppers stopped at speed may have lost steps: homed again, the stream forgotten
+        wire.until_homed()
+        state, last, measured = wire.status()
+        assert state == 0 and last == -1 and measured == [int(x) for x in lo], measured  # at home (the low limits)
+        wire.ask("BEG")
+        assert wire.ask("SET", 0, *middle(wire)).ints()[0] == 0
+        return
+    assert resumed == [1]
     state, last, measured = wire.status()
     assert state == 0 and last == 1 and measured == stopped  # RES does not resume the dropped target
     assert wire.ask("SET", 2, *middle(wire)).ints()[0] == 2
@@ -318,3 +339,113 @@ def test_an_est_after_a_burst_of_requests_still_stops_the_controller(wire, kind,
     assert (nak.type, nak.fields) == ("NAK", ("1", "estop"))
     assert ask_after_a_burst(wire, "EST").type == "EST"  # the host's resend is answered
     assert ask_after_a_burst(wire, "RES").type == "RES"
+
+
+def far_move(wire):
+    """A fresh stream and a move under way (set 1, from 2 % to 10 % of each joint's range): something for an EST
+    to stop, near home (the AVR homes again after it: simavr runs the real motion, at the real speeds)."""
+    lo, hi, _ = limits(wire)
+    wire.ask("BEG")
+    assert wire.ask("SET", 0, *[int(x) for x in lo + (hi - lo) // 50]).type == "ACK"
+    wire.settle()
+    assert wire.ask("SET", 1, *[int(x) for x in lo + (hi - lo) // 10]).type == "ACK"
+
+
+def still(wire, seconds: float = 0.4):
+    """The measured joints now and ``seconds`` later are the same (no step after the EST was answered)."""
+    before = ask_after_a_burst(wire, "STA").ints()
+    time.sleep(seconds)
+    after = ask_after_a_burst(wire, "STA").ints()
+    return before[2:6] == after[2:6], (before, after)
+
+
+def resume_after_estop(wire):
+    if ask_after_a_burst(wire, "RES").ints() == [-1]:
+        wire.until_homed()
+
+
+def burst_positions(n: int = 64, seed: int = 7) -> list[int]:
+    rng = np.random.default_rng(seed)
+    return sorted({0, n - 1, *(int(k) for k in rng.choice(np.arange(1, n - 1), size=2, replace=False))})
+
+
+def test_an_est_anywhere_in_a_burst_of_64_stops_the_moving_arm_and_no_step_follows_its_answer(controller):
+    """64 frames written at once while the arm moves, the EST at the first, the last and two seeded places
+    between; the other 63 are the requests a host sends (STA, LIM, HEL, DIA). The controller ends e-stopped,
+    its joints never move after the EST's answer (STA, and on the AVR the simulator's counted pulses), and
+    each frame of the burst is answered in order or counted as dropped (DIA)."""
+    wire = Wire(controller.url)
+    try:
+        assert ask_after_a_burst(wire, "HEL", 1).type == "HEL"
+        wire.until_homed()
+        kinds = [("STA",), ("LIM",), ("HEL", 1), ("DIA",)]
+        for round_, position in enumerate(burst_positions()):
+            far_move(wire)
+            dropped_before = wire.diagnostics()[1]
+            first = 1000 + 100 * round_  # each round its own sequence numbers: a late answer is not this round's
+            frames = [p.encode(first + k, *kinds[k % 4]) for k in range(64)]
+            frames[position] = p.encode(first + position, "EST")
+            wire.send(b"".join(frames))
+            answers = []
+            while (frame := wire.reply(timeout=1.5)) is not None:
+                answers.append(frame)
+            seqs = [f.seq for f in answers if first <= f.seq < first + 64]
+            assert seqs == sorted(seqs), (position, seqs)
+            est = [f for f in answers if f.type == "EST"]
+            if controller.kind == "avr":
+                pulses_at_answer = controller.dump()["pulses"]
+            state, last = ask_after_a_burst(wire, "STA").ints()[:2]
+            assert (state, last) == (2, 1), (position, state, last)
+            unmoved, seen = still(wire)
+            assert unmoved, (position, seen)
+            if controller.kind == "avr" and est:
+                assert controller.dump()["pulses"] == pulses_at_answer, position
+            rx_lost, dropped = [int(x) for x in ask_after_a_burst(wire, "DIA").fields[:2]]
+            if rx_lost == 0:  # every frame arrived whole: each one was answered, or its answer counted
+                assert len(seqs) + (dropped - dropped_before) == 64, (position, len(seqs), dropped - dropped_before)
+            resume_after_estop(wire)
+    finally:
+        wire.close()
+
+
+def test_pipelined_sets_take_effect_once_in_order_and_a_host_resending_the_rest_ends_on_the_last(wire):
+    """20 SETs written at once (a host that pipelines). Each answer is the ACK of its own set, in order, or a
+    refusal that moves nothing: NAK checksum for a frame damaged by a full receive buffer, then NAK gap for the
+    sets after it; answers that did not fit the transmit buffer are counted as dropped (DIA). The sets accepted
+    are 0, 1, … without a hole; the host resends the rest one by one, and the arm settles on the 20th."""
+    lo, hi, _ = limits(wire)
+    wire.ask("BEG")
+    targets = [[int(x) for x in lo + (hi - lo) * (30 + k) // 100] for k in range(20)]
+    dropped_before = wire.diagnostics()[1]
+    wire.send(b"".join(p.encode(500 + k, "SET", k, *targets[k]) for k in range(20)))
+    answers = []
+    while (frame := wire.reply(timeout=3.0)) is not None:
+        answers.append(frame)
+    assert [f.seq for f in answers] == sorted(f.seq for f in answers)
+    acked = [f.ints()[0] for f in answers if f.type == "ACK"]
+    assert all(f.ints()[0] == f.seq - 500 for f in answers if f.type == "ACK"), answers
+    assert all(f.type == "ACK" or f.fields[1] in ("checksum", "gap") for f in answers), answers
+    last = ask_after_a_burst(wire, "STA").ints()[1]
+    assert acked == list(range(len(acked))) and (not acked or last >= acked[-1]), (acked, last)
+    rx_lost, dropped = [int(x) for x in ask_after_a_burst(wire, "DIA").fields[:2]]
+    if rx_lost == 0:  # every frame arrived whole: each was answered, or its answer counted as dropped
+        assert len(answers) + dropped - dropped_before == 20, (len(answers), dropped - dropped_before)
+        assert last == 19
+    for k in range(last + 1, 20):  # what a host does next: the rest, stop and wait
+        assert wire.ask("SET", k, *targets[k]).ints()[0] == k
+    assert wire.status()[1] == 19
+    measured = wire.settle(timeout=120)
+    assert all(abs(m - t) <= 100 for m, t in zip(measured, targets[-1])), (measured, targets[-1])
+
+
+def test_a_host_that_never_reads_cannot_stop_the_controller_hearing_an_est(wire):
+    """300 requests written without reading a single answer (the answers pile up on the line), then an EST:
+    the controller still e-stops, and answers again once the host reads."""
+    far_move(wire)
+    wire.send(b"".join(p.encode(600 + k % 5000, "STA") for k in range(300)) + p.encode(599, "EST"))
+    time.sleep(2.0)
+    wire.port.reset_input_buffer()
+    state, last = ask_after_a_burst(wire, "STA").ints()[:2]
+    assert (state, last) == (2, 1)
+    unmoved, seen = still(wire)
+    assert unmoved, seen

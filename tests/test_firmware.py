@@ -5,6 +5,7 @@ of its DIR pin and closes each home switch where the joint really is. cylplan st
 ``connect("/dev/pts/N")`` like to any serial controller. Nothing here is mocked; no wall-clock time is asserted.
 """
 
+import pathlib
 import re
 import shutil
 import subprocess
@@ -158,14 +159,114 @@ def test_the_arduino_sketch_compiles_with_arduino_mk(tmp_path):
     need_avr()
     if not (shutil.which("make") and (FIRMWARE / "arduino").exists()):
         missing("no sketch")
-    import pathlib
-
     if not pathlib.Path("/usr/share/arduino/Arduino.mk").exists() or \
             not pathlib.Path("/usr/share/arduino/hardware/arduino/avr/cores/arduino").exists():
-        pytest.skip("Debian's arduino-mk and arduino-core-avr are not installed: the sketch is not compile-checked")
+        missing("Debian's arduino-mk and arduino-core-avr are not installed: the sketch is not compile-checked")
     sketch = FIRMWARE / "arduino" / "cylplan_controller"
-    for goal in ("sketch-sources", "all"):
-        done = subprocess.run(["make", "-s", "-C", str(sketch), f"OBJDIR={tmp_path}/obj", goal],
-                              capture_output=True, text=True, timeout=600)
-        assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    done = subprocess.run(["make", "-s", "-C", str(sketch), f"OBJDIR={tmp_path}/obj", "all"],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert list((tmp_path / "obj").glob("cylplan_controller*.hex"))
+
+
+SKETCH_COPIES = {"src/config.h": "config.h", "src/core/cylproto.c": "core/cylproto.c",
+                 "src/core/cylproto.h": "core/cylproto.h", "src/core/motion.c": "core/motion.c",
+                 "src/core/motion.h": "core/motion.h", "src/avr/board_avr.c": "avr/board_avr.c",
+                 "src/avr/board_avr.h": "avr/board_avr.h"}
+
+
+def test_the_sketch_folder_holds_the_firmware_sources_as_they_are():
+    """The sketch opens in the Arduino IDE as committed (no make): src/ is in git, and the same as firmware/."""
+    sketch = FIRMWARE / "arduino" / "cylplan_controller"
+    tracked = subprocess.run(["git", "ls-files", "src"], cwd=sketch, capture_output=True, text=True).stdout.split()
+    assert sorted(tracked) == sorted(SKETCH_COPIES), tracked
+    for copy, original in SKETCH_COPIES.items():
+        assert (sketch / copy).read_bytes() == (FIRMWARE / original).read_bytes(), \
+            f"{copy} differs from firmware/{original}: run `make -C firmware sketch` and commit"
+
+
+def test_the_sketch_builds_as_the_arduino_ide_builds_it(tmp_path):
+    """arduino-builder is the Arduino IDE's build engine: it compiles the sketch folder as the IDE's Verify
+    does, from a copy of what git holds, with no make and no Makefile."""
+    need_avr()
+    builder = shutil.which("arduino-builder")
+    hardware = "/usr/share/arduino/hardware"
+    if not builder or not (pathlib.Path(hardware) / "arduino" / "avr" / "cores" / "arduino").is_dir():
+        missing("arduino-builder and arduino-core-avr are not installed (apt-get install arduino-builder "
+                "arduino-core-avr)")
+    sketch = tmp_path / "cylplan_controller"
+    shutil.copytree(FIRMWARE / "arduino" / "cylplan_controller", sketch,
+                    ignore=shutil.ignore_patterns("Makefile", ".gitignore"))
+    (tmp_path / "build").mkdir()
+    done = subprocess.run([builder, "-compile", "-hardware", hardware, "-tools", f"{hardware}/tools",
+                           "-tools", "/usr/share/arduino/tools", "-fqbn", "arduino:avr:mega:cpu=atmega2560",
+                           "-build-path", str(tmp_path / "build"),
+                           # Debian's Arduino core needs DECIMAL_DIG, which Debian's avr-libc does not define
+                           # (the IDE's own toolchain on Windows and macOS does)
+                           "-prefs=compiler.cpp.extra_flags=-DDECIMAL_DIG=17", str(sketch / "cylplan_controller.ino")],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "Sketch uses" in done.stdout and (tmp_path / "build" / "cylplan_controller.ino.hex").is_file()
+
+
+def test_homing_takes_one_joint_at_a_time_in_order_ramps_up_and_backs_off(avr):
+    """Power-on homing as the simulated board sees it: each joint's pulses in its own time span, in
+    CYL_HOME_ORDER (q3, q2, q1, q4); each starts slowly (the first two pulses far apart) and speeds up; each
+    reverses twice (toward the switch, back off, touch again); and ends where its switch closes."""
+    with connect(avr.url, timeout=0.5) as link:  # connect waits while the controller homes
+        assert link.diagnostics()["reason"] == "none" and all(link.diagnostics()["homed"])
+        counted = avr.dump()
+    order = sorted(range(4), key=lambda j: counted["homing_first"][j])
+    assert order == [2, 1, 0, 3], counted["homing_first"]
+    spans = [(counted["homing_first"][j], counted["homing_last"][j]) for j in order]
+    assert all(a[1] < b[0] for a, b in zip(spans, spans[1:])), spans  # one joint at a time
+    for j in range(4):
+        assert counted["start_gap"][j] > 2 * counted["min_gap"][j], (j, counted["start_gap"], counted["min_gap"])
+        assert counted["reversals"][j] == 2, counted["reversals"]
+    assert counted["pos"] == avr.config["home"] and counted["disabled_steps"] == 0
+
+
+def test_a_home_switch_that_never_closes_ends_in_an_estop_that_names_it():
+    """q1's switch wire broken (the simulator never closes it): q3 and q2 home, q1 seeks over its whole range
+    and gives up; the controller stays e-stopped with the joint as its reason, q4 never moves, and a stream is
+    refused with the reason in words. RES homes again, and fails the same way."""
+    ctl = start("avr", "--never-closes", "1")
+    try:
+        with connect(ctl.url, timeout=0.5) as link:
+            diag = link.diagnostics()
+            assert diag["reason"] == "home_q1_never_closed" and diag["homed"] == [False, True, True, False], diag
+            assert link.status()["state"] == "estopped"
+            counted = ctl.dump()
+            assert counted["pulses"][3] == 0  # q4's turn never came
+            units, lo, hi = (np.array(ctl.config[k]) for k in ("units", "lo", "hi"))
+            assert counted["pulses"][0] > hi[0] - lo[0]  # q1 sought over its whole range
+            with pytest.raises(cylplan.HardwareError, match="homing q1 failed: its home switch never closed"):
+                link.stream([link.limits.mean(axis=1)], rate_hz=1.0, progress=False)
+            with pytest.raises(cylplan.HardwareError, match="homing q1 failed"):
+                link.clear_estop()
+            assert link.diagnostics()["reason"] == "home_q1_never_closed"
+    finally:
+        ctl.close()
+
+
+def test_res_after_an_estop_at_speed_homes_again_before_anything_moves(avr):
+    """Steppers stopped at speed may lose steps: after such an e-stop, RES homes every joint again (the stream
+    is forgotten: RES answers -1), and only then are sets taken."""
+    with connect(avr.url, timeout=0.5) as link:
+        lo, hi = link.limits[:, 0], link.limits[:, 1]
+        near = lo + (hi - lo) * 0.02
+        link.approach(near, speed_fraction=1.0, progress=False)
+        streamer = threading.Thread(target=link.stream, args=([near, lo + (hi - lo) * 0.06],),
+                                    kwargs={"rate_hz": 2.0, "progress": False})
+        streamer.start()
+        time.sleep(0.8)
+        link.estop()
+        streamer.join(timeout=30)
+        reversals = avr.dump()["reversals"]
+        link.clear_estop()  # waits while it homes
+        assert link.status()["last"] == -1 and link.status()["state"] == "idle"
+        counted = avr.dump()
+        assert counted["pos"] == avr.config["home"]
+        assert all(after >= before + 2 for after, before in zip(counted["reversals"], reversals))
+        with pytest.raises(cylplan.HardwareError, match="cannot resume"):
+            link.stream([near, near], rate_hz=1.0, start=1, progress=False)

@@ -112,7 +112,7 @@ class Device:
             self.target = self.q.copy()
             self._log(f"estop {time.monotonic():.6f}")
             return p.encode(seq, "EST", self.last)
-        if kind not in ("HEL", "LIM", "BEG", "STA", "RES", "SET"):
+        if kind not in ("HEL", "LIM", "BEG", "STA", "RES", "SET", "DIA"):
             return p.encode(seq, "NAK", seq, "unknown")
         try:
             values = frame.ints()
@@ -130,6 +130,8 @@ class Device:
         if kind == "STA":
             state = 2 if self.estopped else (1 if np.abs(self.target - self.q).max() > 1e-6 else 0)
             return p.encode(seq, "STA", state, self.last, *self.measured())
+        if kind == "DIA":  # nothing is lost on its wire, its joints need no homing
+            return p.encode(seq, "DIA", 0, 0, 0x0F, "est" if self.estopped else "none")
         # BEG, SET, RES: only the client in control of the stream
         if client is not None and self.owner is not None and self.owner is not client and self.owner.in_control():
             return p.encode(seq, "NAK", seq, "busy")

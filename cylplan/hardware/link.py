@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+import re
 import select
 import subprocess
 import sys
@@ -215,6 +216,7 @@ class Link:
         self._recent = deque(maxlen=NOISE_WINDOW)  # True for each failed attempt
         self.name = self._handshake()
         self.limits, self.max_speed = self._query_limits()
+        self.wait_while_homing()  # a board that homes at power-on: opening a Mega's port resets it (DTR)
 
     @property
     def where(self) -> str:
@@ -379,7 +381,10 @@ class Link:
             except p.ProtocolError as error:
                 raise _Malformed(f"HEL: {error}") from None
 
-        version, name = self.request("HEL", p.VERSION, parse=parse, attempts=max(20, self.retries))
+        # A board that resets when its port opens (an Arduino's DTR) starts answering after its bootloader, ~1-2 s.
+        boot = BOOT_SECONDS if _resets_on_open(self.url) else 0.0
+        version, name = self.request("HEL", p.VERSION, parse=parse,
+                                     attempts=max(20, self.retries, math.ceil(boot / self.timeout)))
         if version != p.VERSION:
             raise HardwareError(f"{self.where} speaks protocol version {version}, this host version {p.VERSION}")
         return name
@@ -414,6 +419,54 @@ class Link:
 
     def estopped_on_device(self) -> bool:
         return self.status()["state"] == "estopped"
+
+    def diagnostics(self) -> dict | None:
+        """What the controller counted (DIA): bytes its receiver lost, replies it dropped, the joints homed, and
+        why it is e-stopped ("none", "est", "homing", "home_q3_never_closed", ...); None from a controller
+        that does not take DIA (it answers NAK unknown)."""
+        def parse(frame):
+            if len(frame.fields) != 4 or not p.is_text(frame.fields[3]):
+                raise _Malformed(f"DIA with fields {list(frame.fields)[:5]}, expected <rx>,<tx>,<homed>,<reason>")
+            try:
+                rx, tx, homed = (p.parse_int(f) for f in frame.fields[:3])
+            except p.ProtocolError as error:
+                raise _Malformed(f"DIA: {error}") from None
+            if min(rx, tx) < 0 or not 0 <= homed <= 15:
+                raise _Malformed(f"DIA counts {rx},{tx},{homed}")
+            return {"rx_lost": rx, "tx_dropped": tx, "homed": [bool(homed >> j & 1) for j in range(4)],
+                    "reason": frame.fields[3]}
+
+        try:
+            return self.request("DIA", parse=parse)
+        except HardwareError as error:
+            if "(unknown)" in str(error):
+                return None
+            raise
+
+    def estop_reason(self) -> str:
+        """Why the controller is e-stopped, in words (from DIA)."""
+        reason = (self.diagnostics() or {}).get("reason", "unknown")
+        words = {"est": "an EST: link.clear_estop() resumes", "none": "it says it is not",
+                 "homing": "it is homing its joints; wait until link.status() says idle",
+                 "unknown": "this controller does not say why"}
+        match = re.fullmatch(r"home_q([1-4])_(never_closed|never_opened|no_retouch)", reason)
+        if match:
+            joint, what = match.groups()
+            told = {"never_closed": "its home switch never closed over the whole range (check its wiring "
+                                    "and CYL_HOME_ACTIVE_LEVEL)",
+                    "never_opened": "its home switch never opened on the back-off (stuck, or wired to another "
+                                    "joint)",
+                    "no_retouch": "its home switch did not close again on the slow touch"}[what]
+            return f"homing q{joint} failed: {told}; link.clear_estop() homes again"
+        return words.get(reason, reason)
+
+    def wait_while_homing(self, timeout: float = 60.0) -> None:
+        """Wait until the controller is not homing (DIA), up to ``timeout`` s; a controller without DIA never is."""
+        deadline = time.monotonic() + timeout
+        while (self.diagnostics() or {}).get("reason") == "homing":
+            if time.monotonic() > deadline:
+                raise HardwareError(f"{self.where} was still homing after {timeout:g} s")
+            time.sleep(0.2)
 
     def approach(self, q_target, rate_hz: float = 50.0, speed_fraction: float = 0.5, progress=None) -> StreamRun:
         """Move slowly from where the encoders say the arm is to ``q_target`` (before streaming a plan)."""
@@ -452,9 +505,16 @@ class Link:
                 self._reader.release()
 
     def clear_estop(self) -> None:
-        """Clear an e-stop on the controller (RES); the stream must then be started again or resumed."""
+        """Clear an e-stop on the controller (RES); the stream must then be started again or resumed.
+
+        A controller whose steppers may have lost steps in the e-stop (PROTOCOL.md) homes its joints again
+        first and forgets the stream (RES answers -1): this waits for the homing, and then the arm is at
+        home, so plan and stream again from there (``stream(…, start=k)`` is refused)."""
         self.request("RES", parse=self._last_of)
         self._estop.clear()
+        self.wait_while_homing()
+        if self.estopped_on_device():
+            raise HardwareError(f"{self.where} is still e-stopped after RES: {self.estop_reason()}")
 
     def pause(self) -> None:
         """Hold the stream before its next set (the set in flight completes)."""
@@ -511,7 +571,8 @@ class Link:
         self._stop.clear()
         self._pause.clear()
         if self.estopped_on_device():
-            raise HardwareError("the controller is e-stopped: call link.clear_estop() first", run.last_acknowledged)
+            raise HardwareError(f"the controller is e-stopped ({self.estop_reason()}): call link.clear_estop() first",
+                                run.last_acknowledged)
         self._estop.clear()
         start = self._begin(q, start, run)
         bar = _progress(progress, len(q) - start)
@@ -758,6 +819,15 @@ def _check_port_url(url: str) -> str:
             or parts.query or parts.fragment:
         raise HardwareSettingError("url", url, "must be socket://host:port with a port in 1-65535 and nothing after it")
     return url
+
+
+#: How long a board that resets when its port opens (an Arduino: DTR) may take to answer HEL, s.
+BOOT_SECONDS = 3.0
+
+
+def _resets_on_open(url: str) -> bool:
+    """A USB serial port of an Arduino-class board (opening it pulls DTR, which resets the board)."""
+    return isinstance(url, str) and bool(re.match(r"(/dev/tty(ACM|USB)|/dev/cu\.|COM\d)", url))
 
 
 def connect(url: str, *, arm: Arm | None = None, timeout: float = 0.05, retries: int = 30, baudrate: int = 115200) -> Link:

@@ -17,7 +17,7 @@ MAX_FRAME = 120
 SEQ_MAX = 65535
 #: Integer fields fit a 32-bit signed ``long`` (``strtol`` on an Arduino).
 INT_MIN, INT_MAX = -(2**31), 2**31 - 1
-TYPES = {"HEL", "LIM", "BEG", "SET", "ACK", "NAK", "STA", "EST", "RES"}
+TYPES = {"HEL", "LIM", "BEG", "SET", "ACK", "NAK", "STA", "EST", "RES", "DIA"}
 #: Every reason a controller may give in ``NAK,<n>,<reason>``.
 NAK_REASONS = ("checksum", "format", "unknown", "limits", "gap", "estop", "busy")
 

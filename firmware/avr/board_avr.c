@@ -45,9 +45,11 @@ static uint8_t switches(void)
     return CYL_HOME_ACTIVE_LEVEL ? level : (uint8_t)(~level & 0x0F);
 }
 
+static uint8_t dir_pins = 0xFF; /* what the DIR pins show now (0xFF: not yet set) */
+
 ISR(TIMER1_COMPA_vect)
 {
-    uint8_t step = motion_tick(switches());
+    uint8_t step = motion_tick(motion_homing() ? switches() : 0);
     if (step & 1) SET_PIN(Q1, STEP);
     if (step & 2) SET_PIN(Q2, STEP);
     if (step & 4) SET_PIN(Q3, STEP);
@@ -57,27 +59,68 @@ ISR(TIMER1_COMPA_vect)
         CLR_PIN(Q1, STEP); CLR_PIN(Q2, STEP); CLR_PIN(Q3, STEP); CLR_PIN(Q4, STEP);
     }
     uint8_t dir = motion_dir_mask() ^ CYL_DIR_INVERT;
+    if (dir == dir_pins)
+        return;
+    dir_pins = dir;
     if (dir & 1) SET_PIN(Q1, DIR); else CLR_PIN(Q1, DIR);
     if (dir & 2) SET_PIN(Q2, DIR); else CLR_PIN(Q2, DIR);
     if (dir & 4) SET_PIN(Q3, DIR); else CLR_PIN(Q3, DIR);
     if (dir & 8) SET_PIN(Q4, DIR); else CLR_PIN(Q4, DIR);
 }
 
-uint8_t board_home(void)
+static volatile uint8_t unsure; /* an e-stop stopped a joint at speed: it may have lost steps */
+static uint8_t homing_told;     /* the core has been told homing is on */
+
+void board_start(cyl_core_t *core)
 {
-    motion_home(0x0F);
-    while (motion_moving())
-        ;
-    return motion_homed() == 0x0F;
+    cyl_estop_because(core, "homing");
+    motion_home();
+    homing_told = 1;
+}
+
+/* Why homing gave up (motion_home_failure): "home_q<j>_never_closed", "home_q<j>_never_opened" (stuck on the
+ * back-off) or "home_q<j>_no_retouch" (the slow touch found no switch). */
+static const char *home_reason(uint8_t failure)
+{
+    static const char *const why[] = {"never_closed", "never_opened", "no_retouch"};
+    static char text[24] = "home_q0_";
+    uint8_t phase = (uint8_t)((failure >> 4) - 1);
+    text[6] = (char)('0' + (failure & 0x0F));
+    uint8_t i = 8;
+    for (const char *c = why[phase > 2 ? 0 : phase]; *c; c++)
+        text[i++] = *c;
+    text[i] = 0;
+    return text;
+}
+
+void board_poll(cyl_core_t *core)
+{
+    if (!homing_told && motion_homing())
+        homing_told = 1; /* RES started homing again (the core already says "homing") */
+    if (!homing_told || motion_homing())
+        return;
+    homing_told = 0;
+    uint8_t failure = motion_home_failure();
+    if (failure)
+        cyl_estop_because(core, home_reason(failure));
+    else if (motion_homed() == 0x0F && core->reason[0] == 'h') /* still "homing": no EST came meanwhile */
+        cyl_release(core);
 }
 
 /* ---- what the protocol core asks of the board ---- */
 void cyl_board_measured(int32_t wire[4]) { motion_measured(wire); }
 void cyl_board_target(const int32_t wire[4]) { motion_target(wire); }
-void cyl_board_estop(void) { motion_stop(); }
-void cyl_board_resume(void)
+void cyl_board_estop(void)
 {
-    if (motion_homed() != 0x0F) /* homing was interrupted or failed: home again before anything moves */
-        board_home();
+    if (motion_stop())
+        unsure = 1;
+}
+uint8_t cyl_board_resume(void)
+{
+    if (motion_homed() == 0x0F && !unsure)
+        return 1;
+    unsure = 0; /* homing was interrupted or failed, or steps may have been lost: home before anything moves */
+    motion_home();
+    return 0;
 }
 uint8_t cyl_board_moving(void) { return motion_moving(); }

@@ -6,14 +6,19 @@
 
 #include <stdint.h>
 
+#include "../core/cylproto.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 /* Pins, the step timer (Timer1 at CYL_TICK_HZ) and the motion state; call once with interrupts off. */
 void board_init(void);
-/* Home every joint (interrupts on); blocks until each switch closed or gave up. Returns 1 when all homed. */
-uint8_t board_home(void);
+/* Power-on: the core e-stopped with reason "homing", and every joint homing, one at a time (motion.c); returns
+ * at once, with the interrupts on. */
+void board_start(cyl_core_t *core);
+/* Call from the main loop: when homing ends, tell the core (motion allowed, or e-stopped with the reason). */
+void board_poll(cyl_core_t *core);
 
 #ifdef __cplusplus
 }

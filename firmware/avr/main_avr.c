@@ -1,9 +1,15 @@
 /* cylplan controller for an ATmega2560 (Arduino Mega), plain avr-libc: USART0 at CYL_BAUD, 8N1.
  *
- * At power-on every joint homes (the serial port is not read meanwhile: the host's HEL is retried), then the
- * protocol core answers each line. A joint whose switch never closes leaves the controller e-stopped: every SET
- * is refused (NAK estop) until RES, which homes again. Between bytes the CPU sleeps (idle mode: the step timer
- * and the receiver wake it).
+ * At power-on the joints home, one at a time (motion.c), while the protocol core already answers: until homing
+ * is over the controller is e-stopped with reason "homing" (DIA), so every SET is refused (NAK estop) but HEL,
+ * LIM, STA, DIA and EST are answered. A homing that fails leaves it e-stopped with the joint and the phase as
+ * its reason ("home_q3_closed": q3's switch never closed) until RES, which homes again.
+ *
+ * Both directions are interrupt-driven, so nothing waits on the wire: received bytes go to a ring the main
+ * loop reads; replies go to a transmit ring the UDRE interrupt empties. A reply that does not fit the transmit
+ * ring whole is dropped and counted (a host sent a burst faster than the answers can leave): the receive path
+ * never waits for the transmitter. Bytes lost to a full receive ring are counted too. DIA reports both. Between
+ * bytes the CPU sleeps (idle mode: the step timer and the receiver wake it).
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -11,12 +17,17 @@
 
 #include "../config.h"
 #include "../core/cylproto.h"
+#include "../core/motion.h"
 #include "board_avr.h"
 
-#define RX_SIZE 128 /* a power of two: a whole frame, and more */
+#define RX_SIZE 256 /* two whole frames and more; uint8_t indices wrap at it by themselves */
 static volatile uint8_t rx[RX_SIZE];
 static volatile uint8_t rx_head, rx_tail;
 static volatile uint8_t est_pending; /* an intact EST frame arrived: e-stop before anything else */
+static volatile int32_t rx_lost, tx_lost;
+#define TX_SIZE 256 /* a power of two: several replies */
+static volatile uint8_t tx[TX_SIZE];
+static volatile uint16_t tx_head, tx_tail;
 static cyl_core_t core;
 
 /* The EST sniffer: every byte the receiver gets passes here first, before the ring, so an EST is honoured
@@ -88,11 +99,23 @@ ISR(USART0_RX_vect)
             byte = 0xFF; /* a framing error or an overrun: not ASCII, so the line fails its checks */
         sniff_est(byte);
         uint8_t next = (uint8_t)((rx_head + 1) & (RX_SIZE - 1));
-        if (next != rx_tail) { /* full: the byte is lost, the line fails its CRC and the host sends it again */
+        if (next != rx_tail) {
             rx[rx_head] = byte;
             rx_head = next;
+        } else if (rx_lost < 0x7FFFFFFFL) { /* the line fails its CRC and the host sends it again */
+            rx_lost++;
         }
     }
+}
+
+ISR(USART0_UDRE_vect)
+{
+    if (tx_tail == tx_head) {
+        UCSR0B &= (uint8_t)~_BV(UDRIE0); /* nothing left to send */
+        return;
+    }
+    UDR0 = tx[tx_tail];
+    tx_tail = (uint16_t)((tx_tail + 1) & (TX_SIZE - 1));
 }
 
 static void uart_init(void)
@@ -103,27 +126,46 @@ static void uart_init(void)
     UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
 }
 
-static void uart_write(const char *data, uint8_t n)
+/* A whole reply into the transmit ring, or none of it (counted): never waits. */
+static void uart_send(const char *data, uint8_t n)
 {
-    while (n--) {
-        while (!(UCSR0A & _BV(UDRE0)))
-            honour_est(); /* a reply takes ~6 ms at 115200 baud: an EST that came meanwhile acts at once */
-        UDR0 = (uint8_t)*data++;
+    uint16_t used = (uint16_t)((tx_head - tx_tail) & (TX_SIZE - 1)); /* tx_tail may only grow meanwhile */
+    if (used + n > TX_SIZE - 1) {
+        if (tx_lost < 0x7FFFFFFFL)
+            tx_lost++;
+        return;
     }
+    uint16_t head = tx_head;
+    while (n--) {
+        tx[head] = (uint8_t)*data++;
+        head = (uint16_t)((head + 1) & (TX_SIZE - 1));
+    }
+    cli();
+    tx_head = head;
+    UCSR0B |= _BV(UDRIE0);
+    sei();
+}
+
+void cyl_board_counts(int32_t counts[3])
+{
+    cli();
+    counts[0] = rx_lost;
+    counts[1] = tx_lost;
+    sei();
+    counts[2] = motion_homed();
 }
 
 int main(void)
 {
     board_init();
     cyl_init(&core);
-    sei();
-    uint8_t homed = board_home();
     uart_init();
-    if (!homed)
-        cyl_estop(&core);
+    sei();
+    board_start(&core);
     set_sleep_mode(SLEEP_MODE_IDLE);
     for (;;) {
         honour_est();
+        board_poll(&core);
         cli();
         if (rx_head == rx_tail && !est_pending) {
             sleep_enable();
@@ -137,6 +179,6 @@ int main(void)
         sei();
         uint8_t n = cyl_feed(&core, byte);
         if (n)
-            uart_write(core.out, n);
+            uart_send(core.out, n);
     }
 }

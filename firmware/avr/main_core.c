@@ -24,7 +24,12 @@ void cyl_board_target(const int32_t wire[4])
         at[j] = wire[j];
 }
 void cyl_board_estop(void) {}
-void cyl_board_resume(void) {}
+uint8_t cyl_board_resume(void) { return 1; }
+void cyl_board_counts(int32_t counts[3])
+{
+    counts[0] = counts[1] = 0; /* it waits on the wire both ways: nothing is lost, and an EST can wait */
+    counts[2] = 0x0F;
+}
 uint8_t cyl_board_moving(void) { return 0; }
 
 int main(void)

@@ -8,6 +8,10 @@
 #include "cylproto.h"
 #include "../config.h"
 
+#ifdef __AVR__
+#include <util/crc16.h>
+#endif
+
 static const int32_t limit_lo[4] = CYL_LIMIT_LO;
 static const int32_t limit_hi[4] = CYL_LIMIT_HI;
 static const int32_t max_speed[4] = CYL_MAX_SPEED;
@@ -19,9 +23,13 @@ uint16_t cyl_crc16(const uint8_t *data, uint8_t len)
 {
     uint16_t crc = 0xFFFF;
     while (len--) {
+#ifdef __AVR__
+        crc = _crc_xmodem_update(crc, *data++); /* avr-libc's: the same polynomial, in a few cycles a byte */
+#else
         crc ^= (uint16_t)(*data++) << 8;
         for (uint8_t i = 0; i < 8; i++)
             crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ 0x1021) : (uint16_t)(crc << 1);
+#endif
     }
     return crc;
 }
@@ -32,12 +40,22 @@ void cyl_init(cyl_core_t *core)
     core->discarding = 0;
     core->estopped = 0;
     core->last = -1;
+    core->reason = "none";
 }
 
-void cyl_estop(cyl_core_t *core)
+void cyl_estop_because(cyl_core_t *core, const char *reason)
 {
     core->estopped = 1;
+    core->reason = reason;
     cyl_board_estop();
+}
+
+void cyl_estop(cyl_core_t *core) { cyl_estop_because(core, "est"); }
+
+void cyl_release(cyl_core_t *core)
+{
+    core->estopped = 0;
+    core->reason = "none";
 }
 
 /* ------------------------------------------------------------------ parsing */
@@ -126,19 +144,27 @@ static void put_text(writer_t *w, const char *s)
         put_char(w, *s++);
 }
 
+/* Decimal by subtracting powers of ten: an 8-bit board has no divider, and a 32-bit division costs hundreds
+ * of cycles a digit (a reply has up to 40 digits; the board must keep up with a burst while the joints move). */
 static void put_number(writer_t *w, int32_t value)
 {
-    char digits[10];
-    uint8_t n = 0;
+    static const uint32_t tens[10] = {1000000000UL, 100000000UL, 10000000UL, 1000000UL, 100000UL,
+                                      10000UL, 1000UL, 100UL, 10UL, 1UL};
     uint32_t v = value < 0 ? (uint32_t)0 - (uint32_t)value : (uint32_t)value;
     if (value < 0)
         put_char(w, '-');
-    do {
-        digits[n++] = (char)('0' + v % 10);
-        v /= 10;
-    } while (v);
-    while (n)
-        put_char(w, digits[--n]);
+    uint8_t started = 0;
+    for (uint8_t k = 0; k < 10; k++) {
+        char digit = '0';
+        while (v >= tens[k]) {
+            v -= tens[k];
+            digit++;
+        }
+        if (digit != '0' || started || k == 9) {
+            put_char(w, digit);
+            started = 1;
+        }
+    }
 }
 
 static void put_int(writer_t *w, int32_t value)
@@ -286,7 +312,7 @@ static uint8_t handle(cyl_core_t *core, const uint8_t *line, uint8_t n)
     else if (TYPE_IS(t, 'S', 'E', 'T'))
         expected = 5;
     else if (TYPE_IS(t, 'L', 'I', 'M') || TYPE_IS(t, 'B', 'E', 'G') || TYPE_IS(t, 'S', 'T', 'A') ||
-             TYPE_IS(t, 'R', 'E', 'S'))
+             TYPE_IS(t, 'R', 'E', 'S') || TYPE_IS(t, 'D', 'I', 'A'))
         expected = 0;
     else
         return nak(core, seq, seq, "unknown");
@@ -326,9 +352,25 @@ static uint8_t handle(cyl_core_t *core, const uint8_t *line, uint8_t n)
         return with_last(core, seq, "BEG");
     }
     if (TYPE_IS(t, 'R', 'E', 'S')) {
-        core->estopped = 0;
-        cyl_board_resume();
+        if (cyl_board_resume()) {
+            cyl_release(core);
+        } else { /* the board homes first: the stream's sets no longer say where the joints are */
+            core->estopped = 1;
+            core->reason = "homing";
+            core->last = -1;
+        }
         return with_last(core, seq, "RES");
+    }
+    if (TYPE_IS(t, 'D', 'I', 'A')) { /* DIA,<rx lost>,<tx dropped>,<homed>,<reason> */
+        int32_t c[3];
+        writer_t w;
+        cyl_board_counts(c);
+        begin_reply(&w, core, seq, "DIA");
+        for (uint8_t k = 0; k < 3; k++)
+            put_int(&w, c[k]);
+        put_char(&w, ',');
+        put_text(&w, core->reason);
+        return end_reply(&w);
     }
     /* SET,<index>,<q1>,<q2>,<q3>,<q4> */
     int32_t index = v[0];

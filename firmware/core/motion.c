@@ -4,6 +4,13 @@
  * |v| steps a second. CYL_PLAN_HZ times a second its speed is re-planned: away from the target or too fast to
  * stop in the steps left (v^2 > 2 a d), slow down by a / CYL_PLAN_HZ; otherwise speed up toward the limit. A
  * joint never steps beyond its limits, and below its stopping speed it never steps past its target.
+ *
+ * Homing takes one joint at a time, in CYL_HOME_ORDER, through three phases: toward its switch from a standstill,
+ * speeding up at its acceleration limit to CYL_HOME_SPEED, until the switch closes (FAST); away from it at
+ * CYL_HOME_SLOW until it opens, and CYL_HOME_BACKOFF_STEPS beyond (BACK); toward it again at CYL_HOME_SLOW, and
+ * where it closes is home (SLOW: the slow touch is the repeatable one). Each phase has a travel budget: FAST the
+ * joint's whole range plus CYL_HOME_MARGIN_STEPS, BACK and SLOW four back-offs. A phase over its budget ends
+ * homing, and motion_home_failure() says which joint and which phase.
  */
 #include "motion.h"
 #include "../config.h"
@@ -22,11 +29,17 @@ typedef struct {
     int32_t target;  /* steps */
     int32_t v;       /* steps per second, signed */
     uint16_t phase;  /* accumulated steps * CYL_TICK_HZ */
-    int32_t travel;  /* steps made while homing */
+    int32_t travel;  /* steps made in this homing phase */
 } axis_t;
 
+enum { HOME_NONE, HOME_FAST, HOME_BACK, HOME_SLOW };
+
 static volatile axis_t axis[4];
-static volatile uint8_t homing, homed, home_failed, dir_mask;
+static volatile uint8_t homed, dir_mask;
+static volatile uint8_t home_step;   /* how many joints of CYL_HOME_ORDER are done; 4: homing over */
+static volatile uint8_t home_phase;  /* HOME_NONE when not homing */
+static volatile uint8_t home_failure;
+static volatile int32_t past_open;   /* BACK: steps since the switch opened (-1: still closed) */
 static uint8_t plan_count;
 
 static const int32_t units[4] = CYL_UNITS_PER_STEP;
@@ -36,6 +49,8 @@ static const int32_t wire_speed[4] = CYL_MAX_SPEED;
 static const int32_t accel[4] = CYL_ACCEL_STEPS;
 static const int32_t home_wire[4] = CYL_HOME;
 static const int32_t home_speed[4] = CYL_HOME_SPEED;
+static const int32_t home_slow[4] = CYL_HOME_SLOW;
+static const uint8_t home_order[4] = CYL_HOME_ORDER;
 
 static int32_t lo[4], hi[4], vmax[4], dv[4], vstop[4];
 
@@ -70,28 +85,49 @@ void motion_init(void)
         axis[j].v = 0;
         axis[j].phase = 0;
     }
-    homing = homed = home_failed = dir_mask = 0;
+    homed = dir_mask = 0;
+    home_step = 4;
+    home_phase = HOME_NONE;
+    home_failure = 0;
     plan_count = 0;
 }
 
-void motion_home(uint8_t mask)
+static void begin_phase(uint8_t phase)
 {
-    CRITICAL {
-        for (uint8_t j = 0; j < 4; j++)
-            if (mask & (1 << j)) {
-                axis[j].v = -home_speed[j];
-                axis[j].travel = 0;
-                axis[j].phase = 0;
-            }
-        homing |= mask;
-        homed &= (uint8_t)~mask;
-        home_failed &= (uint8_t)~mask;
-        dir_mask &= (uint8_t)~mask;
+    uint8_t j = home_order[home_step];
+    home_phase = phase;
+    axis[j].travel = 0;
+    axis[j].phase = 0;
+    past_open = -1;
+    if (phase == HOME_FAST) {
+        axis[j].v = -vstop[j]; /* from a standstill: a speed it could stop from within one step */
+        dir_mask &= (uint8_t)~(1 << j);
+    } else if (phase == HOME_BACK) {
+        axis[j].v = home_slow[j];
+        dir_mask |= (uint8_t)(1 << j);
+    } else {
+        axis[j].v = -home_slow[j];
+        dir_mask &= (uint8_t)~(1 << j);
     }
 }
 
+void motion_home(void)
+{
+    CRITICAL {
+        for (uint8_t j = 0; j < 4; j++) {
+            axis[j].v = 0;
+            axis[j].target = axis[j].pos;
+        }
+        homed = 0;
+        home_failure = 0;
+        home_step = 0;
+        begin_phase(HOME_FAST);
+    }
+}
+
+uint8_t motion_homing(void) { return home_phase != HOME_NONE; }
 uint8_t motion_homed(void) { return homed; }
-uint8_t motion_home_failed(void) { return home_failed; }
+uint8_t motion_home_failure(void) { return home_failure; }
 
 void motion_assume(const int32_t wire[4])
 {
@@ -101,6 +137,8 @@ void motion_assume(const int32_t wire[4])
             axis[j].v = 0;
         }
         homed = 0x0F;
+        home_phase = HOME_NONE;
+        home_step = 4;
     }
 }
 
@@ -116,21 +154,27 @@ void motion_target(const int32_t wire[4])
     }
 }
 
-void motion_stop(void)
+uint8_t motion_stop(void)
 {
+    uint8_t fast = 0;
     CRITICAL {
         for (uint8_t j = 0; j < 4; j++) {
+            int32_t v = axis[j].v;
+            if ((v < 0 ? -v : v) > vstop[j])
+                fast = 1;
             axis[j].v = 0;
             axis[j].phase = 0;
             axis[j].target = axis[j].pos;
         }
-        homing = 0;
+        home_phase = HOME_NONE; /* an interrupted homing leaves the joints not yet homed unhomed */
+        home_step = 4;
     }
+    return fast;
 }
 
 uint8_t motion_moving(void)
 {
-    uint8_t moving = homing;
+    uint8_t moving = home_phase != HOME_NONE;
     CRITICAL {
         for (uint8_t j = 0; j < 4; j++)
             if (axis[j].v != 0 || axis[j].pos != axis[j].target)
@@ -160,8 +204,15 @@ uint8_t motion_dir_mask(void) { return dir_mask; }
 static void plan(uint8_t j)
 {
     volatile axis_t *a = &axis[j];
-    if (homing & (1 << j))
-        return;
+    if (home_phase != HOME_NONE) {
+        if (j == home_order[home_step] && home_phase == HOME_FAST) { /* the homing ramp */
+            int32_t av = -a->v + dv[j];
+            a->v = av > home_speed[j] ? -home_speed[j] : -av;
+        }
+        return; /* while homing, nothing else moves */
+    }
+    if (a->v == 0 && a->target == a->pos)
+        return; /* at rest where it should be: the common case, kept cheap (this runs in the step interrupt) */
     int32_t err = a->target - a->pos;
     int32_t v = a->v;
     int32_t av = v < 0 ? -v : v;
@@ -193,49 +244,78 @@ static void plan(uint8_t j)
         dir_mask &= (uint8_t)~(1 << j);
 }
 
+/* One homing tick of the joint being homed: the switch, the phase's budget, and its step (bit j), or 0. */
+static uint8_t home_tick(uint8_t pressed)
+{
+    uint8_t j = home_order[home_step];
+    volatile axis_t *a = &axis[j];
+    uint8_t closed = (pressed >> j) & 1;
+    int32_t budget = home_phase == HOME_FAST ? hi[j] - lo[j] + CYL_HOME_MARGIN_STEPS : 4L * CYL_HOME_BACKOFF_STEPS;
+    if (home_phase == HOME_FAST && closed) {
+        begin_phase(HOME_BACK);
+        return 0;
+    }
+    if (home_phase == HOME_BACK && !closed && past_open < 0)
+        past_open = 0;
+    if (home_phase == HOME_BACK && past_open >= CYL_HOME_BACKOFF_STEPS) {
+        begin_phase(HOME_SLOW);
+        return 0;
+    }
+    if (home_phase == HOME_SLOW && closed) { /* this is home */
+        a->pos = a->target = to_steps(home_wire[j], j);
+        a->v = 0;
+        homed |= (uint8_t)(1 << j);
+        if (++home_step < 4)
+            begin_phase(HOME_FAST);
+        else
+            home_phase = HOME_NONE;
+        return 0;
+    }
+    if (a->travel > budget) { /* the switch never closed (FAST, SLOW) or never opened (BACK) */
+        a->v = 0;
+        home_failure = (uint8_t)((j + 1) | (home_phase << 4));
+        home_phase = HOME_NONE;
+        home_step = 4;
+        return 0;
+    }
+    int32_t v = a->v;
+    a->phase += (uint16_t)(v < 0 ? -v : v);
+    if (a->phase < CYL_TICK_HZ)
+        return 0;
+    a->phase -= CYL_TICK_HZ;
+    a->pos += v > 0 ? 1 : -1;
+    a->travel++;
+    if (past_open >= 0)
+        past_open++;
+    return (uint8_t)(1 << j);
+}
+
 uint8_t motion_tick(uint8_t pressed)
 {
     uint8_t steps = 0;
-    for (uint8_t j = 0; j < 4; j++) {
-        volatile axis_t *a = &axis[j];
-        uint8_t bit = (uint8_t)(1 << j);
-        if (homing & bit) {
-            if (pressed & bit) { /* the switch closed: this is home */
-                a->pos = a->target = to_steps(home_wire[j], j);
-                a->v = 0;
-                homing &= (uint8_t)~bit;
-                homed |= bit;
+    if (home_phase != HOME_NONE) {
+        steps = home_tick(pressed);
+    } else {
+        for (uint8_t j = 0; j < 4; j++) {
+            volatile axis_t *a = &axis[j];
+            uint8_t bit = (uint8_t)(1 << j);
+            int32_t v = a->v;
+            if (v == 0)
                 continue;
-            }
-            if (a->travel > hi[j] - lo[j] + CYL_HOME_MARGIN_STEPS) { /* no switch over the whole range */
-                a->v = 0;
-                homing &= (uint8_t)~bit;
-                home_failed |= bit;
+            a->phase += (uint16_t)(v < 0 ? -v : v);
+            if (a->phase < CYL_TICK_HZ)
                 continue;
-            }
-        }
-        int32_t v = a->v;
-        if (v == 0)
-            continue;
-        a->phase += (uint16_t)(v < 0 ? -v : v);
-        if (a->phase < CYL_TICK_HZ)
-            continue;
-        a->phase -= CYL_TICK_HZ;
-        if (homing & bit) {
-            a->pos--;
-            a->travel++;
-            steps |= bit;
-            continue;
-        }
-        uint8_t slow = (v < 0 ? -v : v) <= vstop[j];
-        if (v > 0) {
-            if (a->pos < hi[j] && !(slow && a->pos >= a->target)) {
-                a->pos++;
+            a->phase -= CYL_TICK_HZ;
+            uint8_t slow = (v < 0 ? -v : v) <= vstop[j];
+            if (v > 0) {
+                if (a->pos < hi[j] && !(slow && a->pos >= a->target)) {
+                    a->pos++;
+                    steps |= bit;
+                }
+            } else if (a->pos > lo[j] && !(slow && a->pos <= a->target)) {
+                a->pos--;
                 steps |= bit;
             }
-        } else if (a->pos > lo[j] && !(slow && a->pos <= a->target)) {
-            a->pos--;
-            steps |= bit;
         }
     }
     if (++plan_count >= TICKS_PER_PLAN) {

@@ -13,17 +13,22 @@ extern "C" {
 #endif
 
 void motion_init(void);
-/* Start homing the joints in mask (bit j: joint j+1), toward their switches. */
-void motion_home(uint8_t mask);
-/* Joints homed so far (bit j), and joints whose switch never closed (bit j). */
+/* Home every joint, one at a time in CYL_HOME_ORDER (motion.c says how); returns at once. */
+void motion_home(void);
+/* Nonzero while homing. */
+uint8_t motion_homing(void);
+/* Joints homed so far (bit j). */
 uint8_t motion_homed(void);
-uint8_t motion_home_failed(void);
+/* Why homing gave up: 0 (it did not), else the joint (1-4) in the low nibble and the phase in the high one:
+ * 1 the switch never closed, 2 it never opened on the back-off, 3 it never closed on the slow touch. */
+uint8_t motion_home_failure(void);
 /* Set the position of every joint without moving (a board without switches, the host build): wire units. */
 void motion_assume(const int32_t wire[4]);
 /* A new target, wire units (rounded to the nearest step, kept inside the limits). */
 void motion_target(const int32_t wire[4]);
-/* Stop at once: speeds zero, targets dropped (target = where each joint is), homing abandoned. */
-void motion_stop(void);
+/* Stop at once: speeds zero, targets dropped (target = where each joint is), homing abandoned. Returns 1 if a
+ * joint was faster than it can stop within one step (a stepper may then have lost steps). */
+uint8_t motion_stop(void);
 /* Nonzero while a joint moves, has not reached its target, or homes. */
 uint8_t motion_moving(void);
 /* Where the joints are, wire units (step count times units per step). */

@@ -24,9 +24,17 @@ static cyl_core_t core;
 
 void cyl_board_measured(int32_t wire[4]) { motion_measured(wire); }
 void cyl_board_target(const int32_t wire[4]) { motion_target(wire); }
-void cyl_board_estop(void) { motion_stop(); }
-void cyl_board_resume(void) {}
+void cyl_board_estop(void) { (void)motion_stop(); }
+uint8_t cyl_board_resume(void) { return 1; } /* its joints are counted, never lost: nothing to home again */
 uint8_t cyl_board_moving(void) { return motion_moving(); }
+
+static int32_t tx_lost;
+void cyl_board_counts(int32_t counts[3])
+{
+    counts[0] = 0; /* the pty holds what the host wrote until it is read */
+    counts[1] = tx_lost;
+    counts[2] = motion_homed();
+}
 
 static int64_t now_ticks(void)
 {
@@ -35,18 +43,16 @@ static int64_t now_ticks(void)
     return (int64_t)t.tv_sec * CYL_TICK_HZ + (int64_t)t.tv_nsec / (1000000000L / CYL_TICK_HZ);
 }
 
-static void write_all(int fd, const char *data, size_t n)
+/* A reply to the pty, as a UART sends it: if the host does not read and the pty is full, what does not fit is
+ * dropped and counted, and the controller goes on reading (a blocked write would stop it hearing an EST). */
+static void send_reply(int fd, const char *data, size_t n)
 {
     while (n) {
         ssize_t w = write(fd, data, n);
-        if (w < 0) {
-            if (errno == EINTR)
-                continue;
-            if (errno == EAGAIN) {
-                struct pollfd p = {fd, POLLOUT, 0};
-                poll(&p, 1, 100);
-                continue;
-            }
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0) {
+            tx_lost++;
             return;
         }
         data += w;
@@ -100,7 +106,7 @@ int main(void)
                 }
                 uint8_t len = cyl_feed(&core, buf[i]);
                 if (len)
-                    write_all(master, core.out, len);
+                    send_reply(master, core.out, len);
             }
         }
         int64_t now = now_ticks();

@@ -1,14 +1,18 @@
 /* Runs the real ATmega2560 firmware (the ELF avr-gcc built) on simavr, with its world around it:
  *
  * - UART0 is a pseudo-terminal (see open_pty): the line "pty /dev/pts/N" on stdout says which;
- * - the STEP and DIR pins of each joint (config.h) are watched: every rising STEP edge is one step in the
- *   direction its DIR pin shows, and the harness integrates them into the joint's position, in steps;
- * - each joint's home switch (config.h) is a switch at its home position: closed while the joint is at or
- *   below home, so the firmware's homing completes where the joint really is;
- * - the bytes the firmware transmits are watched too: the pulse count when it starts each EST reply is kept.
+ * - the pins are a RAMPS 1.4 shield's, from its published pin map (ramps14_pins.h), not from config.h: the
+ *   STEP, DIR and ENABLE pins of each joint are watched, and every rising STEP edge while the driver is enabled
+ *   (ENABLE an output, low) is one step in the direction DIR shows (DIR settled before the edge);
+ * - each joint's home switch is a switch at its home position (config.h's CYL_HOME, the arm's mechanics):
+ *   closed while the joint is at or below home, so the firmware's homing ends where the joint really is;
+ *   --never-closes J makes joint J's switch (1-4) never close, as a broken wire would;
+ * - the bytes the firmware transmits are watched too: the pulse count when it starts each EST reply is kept;
+ *   when nobody reads the pty and it is full, a byte is dropped, as a UART sends into an unplugged cable.
  *
  * stdin takes commands, one a line: "dump" prints the state (see report()). End of file on stdin ends it.
- * Usage: cylplan-sim FIRMWARE.elf [START_OFFSET_STEPS]   (each joint starts that far above home; default 200)
+ * Usage: cylplan-sim FIRMWARE.elf [START_OFFSET_STEPS] [--never-closes J]
+ *        (each joint starts START_OFFSET_STEPS above home; default 40)
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -26,7 +30,8 @@
 #include "avr_ioport.h"
 #include "avr_uart.h"
 
-#include "../config.h"
+#include "../config.h" /* the arm: units, limits, home; not its pins */
+#include "ramps14_pins.h"
 
 #define STR_(x) #x
 #define LETTER(p) (STR_(p)[0])
@@ -37,28 +42,54 @@ static const int32_t units[4] = CYL_UNITS_PER_STEP;
 static const int32_t home_wire[4] = CYL_HOME;
 static const int32_t wire_lo[4] = CYL_LIMIT_LO;
 static const int32_t wire_hi[4] = CYL_LIMIT_HI;
-static const char step_port[4] = {LETTER(Q1_STEP_PORT), LETTER(Q2_STEP_PORT), LETTER(Q3_STEP_PORT), LETTER(Q4_STEP_PORT)};
-static const int step_bit[4] = {Q1_STEP_BIT, Q2_STEP_BIT, Q3_STEP_BIT, Q4_STEP_BIT};
-static const char dir_port[4] = {LETTER(Q1_DIR_PORT), LETTER(Q2_DIR_PORT), LETTER(Q3_DIR_PORT), LETTER(Q4_DIR_PORT)};
-static const int dir_bit[4] = {Q1_DIR_BIT, Q2_DIR_BIT, Q3_DIR_BIT, Q4_DIR_BIT};
-static const char home_port[4] = {LETTER(Q1_HOME_PORT), LETTER(Q2_HOME_PORT), LETTER(Q3_HOME_PORT), LETTER(Q4_HOME_PORT)};
-static const int home_bit[4] = {Q1_HOME_BIT, Q2_HOME_BIT, Q3_HOME_BIT, Q4_HOME_BIT};
+/* a joint's signals as ATmega2560 port letters and bits, from the RAMPS and Mega maps */
+enum { STEP, DIR, ENABLE, HOME };
+static char port_of[4][4];
+static int bit_of[4][4];
+
+static int mega_pin(int pin, char *port, int *bit)
+{
+    for (size_t k = 0; k < sizeof MEGA_PINS / sizeof MEGA_PINS[0]; k++)
+        if (MEGA_PINS[k].pin == pin) {
+            *port = MEGA_PINS[k].port;
+            *bit = MEGA_PINS[k].bit;
+            return 0;
+        }
+    return -1;
+}
+
+static int driver_enabled(int j)
+{
+    avr_ioport_state_t st;
+    if (avr_ioctl(avr, AVR_IOCTL_IOPORT_GETSTATE(port_of[j][ENABLE]), &st) != 0)
+        return 0;
+    int b = bit_of[j][ENABLE];
+    return ((st.ddr >> b) & 1) && !((st.port >> b) & 1); /* an output, driven low: A4988 ENABLE is active low */
+}
 
 static int32_t home_steps[4], pos[4], lowest[4], highest[4];
 static int step_level[4], dir_level[4], switch_level[4];
-static long pulses[4], total, est_replies, at_first_est = -1;
+static long pulses[4], total, est_replies, at_first_est = -1, disabled_steps;
+static int never_closes = -1;
+/* homing, seen from outside: when each joint first and last stepped (dumped before anything else moves, that is
+ * its homing), how often it reversed, the cycles between its first two pulses and the fewest between any two */
+static unsigned long long first_cycle[4], last_cycle[4], prev_cycle[4], start_gap[4], min_gap[4];
+static long reversals[4];
+static int last_up[4] = {-1, -1, -1, -1};
 static avr_irq_t *switch_irq[4];
 
 /* the firmware's transmitted line, to see its EST replies */
 static char tx[128];
 static size_t tx_len;
 static long at_line_start;
-static long rx_bytes, tx_bytes;
+static long rx_bytes, tx_bytes, tx_unread;
+static unsigned long long busy_cycles;
+static unsigned long long rx_newline_cycle, latency_max; /* cycles from a request's newline to its answer */ /* cycles the CPU ran (not asleep): how loaded the firmware is */
 static int pty_master = -1;
 
 static void update_switch(int j)
 {
-    int closed = pos[j] <= home_steps[j];
+    int closed = pos[j] <= home_steps[j] && j != never_closes;
     int level = closed ? CYL_HOME_ACTIVE_LEVEL : !CYL_HOME_ACTIVE_LEVEL;
     if (level != switch_level[j]) {
         switch_level[j] = level;
@@ -77,8 +108,25 @@ static void on_step(struct avr_irq_t *irq, uint32_t value, void *param)
     (void)irq;
     int j = (int)(intptr_t)param;
     int level = value != 0;
-    if (level && !step_level[j]) {
+    if (level && !step_level[j] && !driver_enabled(j))
+        disabled_steps++;
+    else if (level && !step_level[j]) {
         int up = dir_level[j] ^ ((CYL_DIR_INVERT >> j) & 1);
+        unsigned long long now = avr->cycle;
+        if (pulses[j] == 0)
+            first_cycle[j] = now;
+        else {
+            unsigned long long gap = now - prev_cycle[j];
+            if (pulses[j] == 1)
+                start_gap[j] = gap;
+            if (up == last_up[j] && (min_gap[j] == 0 || gap < min_gap[j]))
+                min_gap[j] = gap;
+        }
+        if (last_up[j] >= 0 && up != last_up[j])
+            reversals[j]++;
+        last_up[j] = up;
+        prev_cycle[j] = now;
+        last_cycle[j] = now;
         pos[j] += up ? 1 : -1;
         if (pos[j] < lowest[j])
             lowest[j] = pos[j];
@@ -97,10 +145,13 @@ static void on_tx(struct avr_irq_t *irq, uint32_t value, void *param)
     (void)param;
     char c = (char)value;
     tx_bytes++;
-    while (write(pty_master, &c, 1) < 0 && errno == EAGAIN)
-        usleep(100); /* nobody reads the pty: wait, as a UART with a full cable would */
-    if (tx_len == 0)
+    if (write(pty_master, &c, 1) < 0)
+        tx_unread++; /* nobody reads the pty and it is full: the byte is gone, as on a wire */
+    if (tx_len == 0) {
         at_line_start = total;
+        if (rx_newline_cycle && avr->cycle - rx_newline_cycle > latency_max)
+            latency_max = avr->cycle - rx_newline_cycle;
+    }
     if (tx_len < sizeof tx - 1)
         tx[tx_len++] = c;
     if (c == '\n') {
@@ -117,9 +168,10 @@ static void on_tx(struct avr_irq_t *irq, uint32_t value, void *param)
 static void on_rx(struct avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq;
-    (void)value;
     (void)param;
     rx_bytes++;
+    if (value == '\n')
+        rx_newline_cycle = avr->cycle;
 }
 
 /* UART0 <-> a pseudo-terminal, from the simulation's own thread. simavr's uart_pty part (Debian's 1.6) stalls
@@ -178,8 +230,15 @@ static void report(void)
     list("lowest", lowest);
     list("highest", highest);
     list("pulses", p);
-    printf(" rx=%ld tx=%ld est_replies=%ld after_first_est=%ld cycles=%llu\n", rx_bytes, tx_bytes, est_replies,
-           at_first_est < 0 ? -1L : total - at_first_est, (unsigned long long)avr->cycle);
+    printf(" rx=%ld tx=%ld tx_unread=%ld est_replies=%ld after_first_est=%ld disabled_steps=%ld cycles=%llu",
+           rx_bytes, tx_bytes, tx_unread, est_replies, at_first_est < 0 ? -1L : total - at_first_est, disabled_steps,
+           (unsigned long long)avr->cycle);
+    printf(" homing_first=%llu,%llu,%llu,%llu homing_last=%llu,%llu,%llu,%llu", first_cycle[0], first_cycle[1],
+           first_cycle[2], first_cycle[3], last_cycle[0], last_cycle[1], last_cycle[2], last_cycle[3]);
+    printf(" start_gap=%llu,%llu,%llu,%llu min_gap=%llu,%llu,%llu,%llu", start_gap[0], start_gap[1], start_gap[2],
+           start_gap[3], min_gap[0], min_gap[1], min_gap[2], min_gap[3]);
+    printf(" busy_cycles=%llu latency_max=%llu", busy_cycles, latency_max);
+    printf(" reversals=%ld,%ld,%ld,%ld\n", reversals[0], reversals[1], reversals[2], reversals[3]);
     fflush(stdout);
 }
 
@@ -210,10 +269,27 @@ static int commands(void)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s FIRMWARE.elf [START_OFFSET_STEPS]\n", argv[0]);
+        fprintf(stderr, "usage: %s FIRMWARE.elf [START_OFFSET_STEPS] [--never-closes J]\n", argv[0]);
         return 2;
     }
-    long offset = argc > 2 ? strtol(argv[2], NULL, 10) : 200;
+    long offset = 40;
+    for (int a = 2; a < argc; a++) {
+        if (strcmp(argv[a], "--never-closes") == 0 && a + 1 < argc) {
+            never_closes = atoi(argv[++a]) - 1;
+            if (never_closes < 0 || never_closes > 3) {
+                fprintf(stderr, "cylplan-sim: --never-closes takes a joint, 1-4\n");
+                return 2;
+            }
+        } else {
+            offset = strtol(argv[a], NULL, 10);
+        }
+    }
+    for (int j = 0; j < 4; j++)
+        for (int k = 0; k < 4; k++)
+            if (mega_pin(JOINT_PINS[j][k], &port_of[j][k], &bit_of[j][k]) != 0) {
+                fprintf(stderr, "cylplan-sim: Arduino pin %d is not in the Mega map\n", JOINT_PINS[j][k]);
+                return 2;
+            }
     elf_firmware_t f;
     memset(&f, 0, sizeof f);
     if (elf_read_firmware(argv[1], &f) != 0) {
@@ -231,11 +307,11 @@ int main(int argc, char **argv)
         int32_t u = units[j];
         home_steps[j] = (home_wire[j] >= 0 ? home_wire[j] + u / 2 : home_wire[j] - u / 2) / u;
         pos[j] = lowest[j] = highest[j] = home_steps[j] + (int32_t)offset;
-        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(step_port[j]), step_bit[j]), on_step,
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(port_of[j][STEP]), bit_of[j][STEP]),
+                                on_step, (void *)(intptr_t)j);
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(port_of[j][DIR]), bit_of[j][DIR]), on_dir,
                                 (void *)(intptr_t)j);
-        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(dir_port[j]), dir_bit[j]), on_dir,
-                                (void *)(intptr_t)j);
-        switch_irq[j] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(home_port[j]), home_bit[j]);
+        switch_irq[j] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(port_of[j][HOME]), bit_of[j][HOME]);
         switch_level[j] = -1;
         update_switch(j);
     }
@@ -260,7 +336,11 @@ int main(int argc, char **argv)
     printf("\npty %s\n", pty_name);
     fflush(stdout);
     for (long k = 0;; k++) {
+        unsigned long long before = avr->cycle;
+        int was = avr->state;
         int state = avr_run(avr);
+        if (was == cpu_Running)
+            busy_cycles += avr->cycle - before;
         if (state == cpu_Done || state == cpu_Crashed) {
             printf("crashed state=%d\n", state);
             fflush(stdout);
