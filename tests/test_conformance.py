@@ -304,15 +304,18 @@ def test_resume_on_a_new_link_continues_after_the_controllers_last_set(controlle
 
 # ------------------------------------------------------------------ bursts: what real hosts send
 def ask_after_a_burst(wire, kind, *fields, attempts: int = 15):
-    """Ask ``kind`` as a host does, sending it again until answered (the first may be glued to the tail of a
-    frame the burst left cut in the controller's line buffer), skipping late answers to the burst."""
+    """Ask ``kind`` as a host does after a burst: a newline first, which ends any frame the burst left cut in
+    the controller's line buffer (a line without its '$' gets no answer, one with it NAK checksum), then the
+    request, sent again until answered, skipping late answers to the burst."""
     sent = set()
     for _ in range(attempts):
         wire.seq += 1
         sent.add(wire.seq)
-        wire.send(p.encode(wire.seq, kind, *fields))
+        wire.send(b"\n" + p.encode(wire.seq, kind, *fields))
         while (frame := wire.reply(timeout=1.0)) is not None:
             if frame.seq in sent:
+                if frame.type == "NAK" and frame.fields[1:] == ("checksum",):
+                    break  # that attempt was damaged (glued to a cut frame): send it again at once
                 return frame
     raise AssertionError(f"no answer to {kind} after the burst in {attempts} attempts")
 
@@ -365,12 +368,13 @@ def resume_after_estop(wire):
 
 
 def burst_positions(n: int = 64, seed: int = 7) -> list[int]:
+    """First, last and one seeded place between (every place is tried at rest, below)."""
     rng = np.random.default_rng(seed)
-    return sorted({0, n - 1, *(int(k) for k in rng.choice(np.arange(1, n - 1), size=2, replace=False))})
+    return [0, int(rng.integers(1, n - 1)), n - 1]
 
 
 def test_an_est_anywhere_in_a_burst_of_64_stops_the_moving_arm_and_no_step_follows_its_answer(controller):
-    """64 frames written at once while the arm moves, the EST at the first, the last and two seeded places
+    """64 frames written at once while the arm moves, the EST at the first, the last and a seeded place
     between; the other 63 are the requests a host sends (STA, LIM, HEL, DIA). The controller ends e-stopped,
     its joints never move after the EST's answer (STA, and on the AVR the simulator's counted pulses), and
     each frame of the burst is answered in order or counted as dropped (DIA)."""
@@ -387,7 +391,7 @@ def test_an_est_anywhere_in_a_burst_of_64_stops_the_moving_arm_and_no_step_follo
             frames[position] = p.encode(first + position, "EST")
             wire.send(b"".join(frames))
             answers = []
-            while (frame := wire.reply(timeout=1.5)) is not None:
+            while (frame := wire.reply(timeout=0.3)) is not None:  # until the line is quiet
                 answers.append(frame)
             seqs = [f.seq for f in answers if first <= f.seq < first + 64]
             assert seqs == sorted(seqs), (position, seqs)
@@ -420,7 +424,8 @@ def test_pipelined_sets_take_effect_once_in_order_and_a_host_resending_the_rest_
     wire.send(b"".join(p.encode(500 + k, "SET", k, *targets[k]) for k in range(20)))
     answers = []
     while (frame := wire.reply(timeout=3.0)) is not None:
-        answers.append(frame)
+        if 500 <= frame.seq < 520 or frame.fields[1:] != ("checksum",):  # a damaged line's NAK echoes any seq
+            answers.append(frame)
     assert [f.seq for f in answers] == sorted(f.seq for f in answers)
     acked = [f.ints()[0] for f in answers if f.type == "ACK"]
     assert all(f.ints()[0] == f.seq - 500 for f in answers if f.type == "ACK"), answers
@@ -449,3 +454,107 @@ def test_a_host_that_never_reads_cannot_stop_the_controller_hearing_an_est(wire)
     assert (state, last) == (2, 1)
     unmoved, seen = still(wire)
     assert unmoved, seen
+
+
+# ------------------------------------------------------------------ the C core against the emulator
+def fuzz_stream(rng: np.random.Generator, limits_wire) -> list[bytes]:
+    """One seeded stream of lines a host (or line noise) may send: requests with good and bad fields, sets in
+    and out of the limits and out of order, EST/RES, damaged checksums, overlong lines, junk, all in one burst."""
+    lo, hi = limits_wire
+    kinds = ["HEL", "LIM", "BEG", "STA", "RES", "SET", "SET", "SET", "EST", "DIA", "ACK", "XYZ"]
+    lines = []
+    for _ in range(int(rng.integers(1, 12))):
+        roll = rng.random()
+        seq = int(rng.integers(0, 65536))
+        if roll < 0.08:  # junk without a frame, or an overlong line
+            junk = bytes(int(b) for b in rng.integers(32, 127, size=int(rng.integers(0, 200))))
+            lines.append(junk.replace(b"$", b"#") + b"\n")
+            continue
+        kind = str(rng.choice(kinds))
+        if kind == "SET":
+            index = int(rng.integers(-1, 4))
+            q = [int(rng.integers(lo[j] - 2, hi[j] + 3)) if rng.random() < 0.3 else
+                 int(rng.integers(lo[j], hi[j] + 1)) for j in range(4)]
+            fields = [index, *q]
+        elif kind == "HEL":
+            fields = [int(rng.choice([1, 1, 2]))]
+        else:
+            fields = [] if rng.random() < 0.9 else [int(rng.integers(-5, 5))]
+        line = p.encode(seq, kind, *fields) if kind in p.TYPES else \
+            crc_line(f"{seq},{kind}".encode())
+        if rng.random() < 0.1:  # one damaged byte before the checksum
+            k = int(rng.integers(1, line.index(b"*")))
+            line = line[:k] + bytes([line[k] ^ 0x20]) + line[k + 1:]
+        lines.append(line)
+    return lines
+
+
+def comparable(frame):
+    """What two controllers must agree on: everything but measured joints, STA's moving/idle, HEL's name and
+    LIM's speeds (each its own drive)."""
+    fields = list(frame.fields)
+    if frame.type == "LIM":
+        fields = fields[:8]
+    elif frame.type == "ACK":
+        fields = fields[:1]
+    elif frame.type == "STA":
+        fields = ["estopped" if fields[0] == "2" else "running", fields[1]]
+    elif frame.type == "HEL":
+        fields = fields[:1]
+    return frame.seq, frame.type, tuple(fields)
+
+
+def answers_up_to(wire, sentinel: int) -> list:
+    got = []
+    while True:
+        frame = wire.reply(timeout=10.0)
+        assert frame is not None, f"no answer to the sentinel STA {sentinel}"
+        if frame.type == "STA" and frame.seq == sentinel:
+            return got
+        got.append(comparable(frame))
+
+
+def test_the_c_core_answers_every_fuzzed_stream_as_the_emulator_does():
+    """A differential fuzz, seeded and bounded: 400 streams, each written at once, to the host build of the C
+    core and to the Python emulator; after each, a sentinel STA. Both must give the same answers in the same
+    order (measured joints aside, which each controller's motion makes its own)."""
+    controllers = [start("emulator"), start("host")]
+    wires = [Wire(c.url) for c in controllers]
+    try:
+        for w in wires:
+            assert ask_after_a_burst(w, "HEL", 1).type == "HEL"
+        lo, hi, _ = limits(wires[0])
+        assert [list(x) for x in limits(wires[1])[:2]] == [list(lo), list(hi)]
+        rng = np.random.default_rng(20261218)
+        for case in range(400):
+            stream = fuzz_stream(rng, (lo, hi))
+            sentinel = 60000 + case
+            seen = []
+            for w in wires:
+                w.send(b"".join(stream) + p.encode(sentinel, "STA"))
+                seen.append(answers_up_to(w, sentinel))
+            assert seen[0] == seen[1], (case, stream, seen)
+    finally:
+        for w in wires:
+            w.close()
+        for c in controllers:
+            c.close()
+
+
+def test_an_est_at_each_of_the_64_places_of_a_burst_stops_the_controller(wire):
+    """For every position k of a 64-frame burst (STA, LIM, HEL and DIA requests), an EST there: the controller
+    ends e-stopped, answers the frames before and after it in order (or counts them as dropped), and resumes
+    on RES. A STA sent once the line is quiet (again until answered) reads the state after each burst."""
+    kinds = [("STA",), ("LIM",), ("HEL", 1), ("DIA",)]
+    for position in range(64):
+        first = 2000 + 70 * position
+        frames = [p.encode(first + k, *kinds[k % 4]) for k in range(64)]
+        frames[position] = p.encode(first + position, "EST")
+        wire.send(b"".join(frames))
+        while wire.reply(timeout=0.1) is not None:  # the burst's answers, until the line is quiet
+            pass
+        sentinel = ask_after_a_burst(wire, "STA")
+        state, last = sentinel.ints()[:2]
+        assert state == 2, (position, state)
+        assert ask_after_a_burst(wire, "RES").type == "RES"
+        assert ask_after_a_burst(wire, "STA").ints()[0] != 2, position
