@@ -32,6 +32,7 @@ from .browser import (CHROMIUM, FLAGS, accept_kernel_dialog, click_slider, conte
                       require_chromium, run_all_cells, viewer_canvas)
 from . import doors
 from .hub_fixture import jupyterhub, require_hub, wait_for
+from .test_pages_browser import check_page
 
 NOTEBOOKS = pathlib.Path(__file__).resolve().parent.parent / "notebooks"
 STUDENTS = ("ada", "grace", "alan")
@@ -42,6 +43,10 @@ VIEWERS_FED = ("() => { const v = [...document.querySelectorAll('.cylplan-viewer
                " return v.length > 0 && v.every(e => Number(e.dataset.commandsApplied || 0) > 5); }")
 PATH_LENGTH = ("() => [...document.querySelectorAll('td')].filter(td => td.textContent === 'path length')"
                ".map(td => td.nextElementSibling.textContent).pop()")
+
+
+# The notebooks whose page checks (tests/test_pages_browser.py) run here rather than there.
+PAGE_CHECKED = {"07-planner", "08-real-mode"}
 
 
 def real_mode_kept_open(tmp_path: pathlib.Path) -> pathlib.Path:
@@ -310,10 +315,12 @@ def test_three_students_use_the_planner_through_one_hub_port(tmp_path):
             for user, page in pages.items():
                 wait_until_run(page, f"{user}'s 07-planner")
                 check_viewers_and_replan(page, user)
+            check_page(pages["ada"], "07-planner")  # what tests/test_pages_browser.py checks in each notebook
 
             ada = pages["ada"]
             open_and_start(ada, hub, "ada", "08-real-mode.ipynb")
             wait_until_run(ada, "ada's 08-real-mode")
+            check_page(ada, "08-real-mode")
             emulators = [p for p in hub.processes() if "emulator" in p.cmdline() and "cylplan" in p.cmdline()]
             assert len(emulators) == 1, f"08-real-mode should have one emulator running, not {len(emulators)}"
             assert "--pty" in emulators[0].cmdline(), f"on the Hub the emulator is not on a pty: {emulators[0].cmdline()}"

@@ -24,8 +24,12 @@ import pytest
 
 from . import doors
 from .browser import accept_kernel_dialog, browser, free_port, keep_screenshot, require_chromium, run_all_cells
+from .test_pages_browser import check_page
 
 pytestmark = pytest.mark.integration
+
+# The notebooks whose page checks (tests/test_pages_browser.py) run here, in the Lab `make lab` serves.
+PAGE_CHECKED = {"00-welcome", "04-collisions"}
 
 ALL_RAN = ("() => { const p = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')].map(e => e.textContent);"
            " return p.length > 0 && p.every(t => /\\[[0-9]+\\]/.test(t)); }")
@@ -115,6 +119,7 @@ def test_make_lab_opens_the_welcome_notebook_at_the_url_it_prints_and_it_runs(la
     time.sleep(1.0)
     keep_screenshot(page, "make-lab-welcome")
     assert errors_in_page(page) == []
+    check_page(page, "00-welcome")
 
 
 def test_make_lab_serves_the_notebooks_and_released_lessons_only(lab):
@@ -145,6 +150,10 @@ def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(l
     run_all_cells(page)
     wait_until_run(page)
     page.wait_for_function("() => document.querySelectorAll('.cylplan-viewer').length > 0", timeout=60_000)
+    page.wait_for_function("() => [...document.querySelectorAll('.cylplan-viewer')]"
+                           ".every(e => Number(e.dataset.commandsApplied || 0) > 5)", timeout=180_000)
+    time.sleep(1.0)
+    check_page(page, "04-collisions")
     page.locator(".jp-Notebook").first.click(position={"x": 5, "y": 5})
     page.keyboard.press("Control+s")
     saved = served.repo / "classroom" / "notebooks" / "04-collisions.ipynb"

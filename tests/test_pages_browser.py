@@ -91,37 +91,55 @@ def check_wheel(page, viewer) -> None:
     assert camera_distance(page, viewer) != pytest.approx(distance), "a clicked viewer did not zoom"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_every_viewer_shows_its_scene(lab, path):
-    page, url, token = lab
-    run_notebook(page, url, token, path.name)
+def check_page(page, stem: str) -> None:
+    """What a student must see once notebook ``stem`` ran in the page: no figure shown only as text, a
+    picture (a 3-D view in all but 06, 08 and 10), every viewer's canvas showing something, and the vector
+    toggles of 03, 04 and 07 (and the wheel of 03) doing what the prose says."""
     viewers = page.locator(".cylplan-viewer")
     texts = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output')].map(e => e.innerText.trim())")
-    assert not [t for t in texts if TEXT_ONLY_FIGURE.match(t)], f"{path.stem} has a figure shown only as text"
-    if path.stem[:2] != "00":
+    assert not [t for t in texts if TEXT_ONLY_FIGURE.match(t)], f"{stem} has a figure shown only as text"
+    if stem[:2] != "00":
         images = page.locator(".jp-OutputArea-output img").count()
-        assert images + viewers.count() >= 1, f"{path.stem} shows no picture"
-        assert viewers.count() >= 1 or path.stem.startswith(("06", "08", "10")), f"{path.stem} shows no 3-D view"
-    shots = []
+        assert images + viewers.count() >= 1, f"{stem} shows no picture"
+        assert viewers.count() >= 1 or stem.startswith(("06", "08", "10")), f"{stem} shows no 3-D view"
     for k in range(viewers.count()):
         image = viewer_canvas(viewers.nth(k))
-        assert content_fraction(image) > 0.01, f"viewer {k} of {path.stem} is blank"
-        shots.append(k)
+        assert content_fraction(image) > 0.01, f"viewer {k} of {stem} is blank"
     if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):
         SCREENS.mkdir(parents=True, exist_ok=True)
         target = viewers.first if viewers.count() else page.locator(".jp-OutputArea-output img").first
         target.scroll_into_view_if_needed()
         page.evaluate("(e) => e.scrollIntoView({block: 'start'})", target.element_handle())
         time.sleep(0.8)
-        page.screenshot(path=str(SCREENS / f"{path.stem}.png"))
-    stem = path.stem[:2]
-    if stem == "03":
+        page.screenshot(path=str(SCREENS / f"{stem}.png"))
+    if stem[:2] == "03":
         check_vector_toggles(page, viewers.count() - 1, has_mode=True)
         check_wheel(page, viewers.nth(viewers.count() - 1))
-    elif stem == "04":
+    elif stem[:2] == "04":
         check_vector_toggles(page, 0, has_mode=False)
-    elif stem == "07":
+    elif stem[:2] == "07":
         index = next(k for k in range(viewers.count())
                      if page.locator(".widget-vbox", has=viewers.nth(k)).filter(
                          has=page.get_by_text("show vectors", exact=True)).count())
         check_vector_toggles(page, index, has_mode=False)
+
+
+# The notebooks another browser test already runs in full get these checks there, in the same kind of page:
+# 00-welcome and 04-collisions in the Lab `make lab` serves (tests/test_make_lab.py), 07-planner and
+# 08-real-mode in each student's Lab on the Hub (tests/test_hub_browser.py). Running them here again would
+# only repeat them.
+CHECKED_ELSEWHERE = {"00-welcome", "04-collisions", "07-planner", "08-real-mode"}
+
+
+def test_every_notebook_is_checked_in_a_browser_here_or_elsewhere():
+    from . import test_hub_browser, test_make_lab
+
+    assert {p.stem for p in NOTEBOOKS} >= CHECKED_ELSEWHERE
+    assert test_make_lab.PAGE_CHECKED | test_hub_browser.PAGE_CHECKED == CHECKED_ELSEWHERE
+
+
+@pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem not in CHECKED_ELSEWHERE], ids=lambda p: p.stem)
+def test_every_viewer_shows_its_scene(lab, path):
+    page, url, token = lab
+    run_notebook(page, url, token, path.name)
+    check_page(page, path.stem)
