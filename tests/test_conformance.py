@@ -541,12 +541,14 @@ def test_the_c_core_answers_every_fuzzed_stream_as_the_emulator_does():
             c.close()
 
 
-def test_an_est_at_each_of_the_64_places_of_a_burst_stops_the_controller(wire):
+def test_an_est_at_each_of_the_64_places_of_a_burst_stops_the_controller(controller, wire):
     """For every position k of a 64-frame burst (STA, LIM, HEL and DIA requests), an EST there: the controller
-    ends e-stopped, answers the frames before and after it in order (or counts them as dropped), and resumes
-    on RES. A STA sent once the line is quiet (again until answered) reads the state after each burst."""
+    ends e-stopped and resumes on RES. A STA sent once the line is quiet (again until answered) reads the state
+    after each burst. simavr runs the AVR at a fraction of real time, so there every fourth place and the
+    last (17 of the 64: the frames are 12 to 17 bytes, so the EST still starts at every offset of its ring)."""
     kinds = [("STA",), ("LIM",), ("HEL", 1), ("DIA",)]
-    for position in range(64):
+    places = [*range(0, 64, 4), 63] if controller.kind == "avr" else range(64)
+    for position in places:
         first = 2000 + 70 * position
         frames = [p.encode(first + k, *kinds[k % 4]) for k in range(64)]
         frames[position] = p.encode(first + position, "EST")

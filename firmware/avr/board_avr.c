@@ -1,11 +1,13 @@
 /* The ATmega2560 board layer (board_avr.h): pins from config.h, Timer1 compare interrupt at CYL_TICK_HZ.
  *
- * Each tick reads the home switches, asks motion_tick which joints step, raises their STEP pins, holds them
+ * The timer runs only while a joint moves or homes (it stops itself when none does). Each tick reads the home
+ * switches (while homing), asks motion_tick which joints step, raises their STEP pins, holds them
  * high for at least 2 us and lowers them; then it sets the DIR pins for the next steps, so a direction always
  * settles a whole tick (100 us) before the step it governs. Enable pins are driven low (drivers on).
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <util/atomic.h>
 #include <util/delay.h>
 
 #include "../config.h"
@@ -58,6 +60,10 @@ ISR(TIMER1_COMPA_vect)
         _delay_us(2);
         CLR_PIN(Q1, STEP); CLR_PIN(Q2, STEP); CLR_PIN(Q3, STEP); CLR_PIN(Q4, STEP);
     }
+    if (!step && !motion_moving()) {
+        TCCR1B &= (uint8_t)~(_BV(CS12) | _BV(CS11) | _BV(CS10)); /* nothing to step: the timer stops until */
+        return;                                                     /* there is (wake_steps) */
+    }
     uint8_t dir = motion_dir_mask() ^ CYL_DIR_INVERT;
     if (dir == dir_pins)
         return;
@@ -69,12 +75,24 @@ ISR(TIMER1_COMPA_vect)
 }
 
 static volatile uint8_t unsure; /* an e-stop stopped a joint at speed: it may have lost steps */
+
+/* The step timer runs only while something moves or homes: an idle board spends no time in it. */
+static void wake_steps(void)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        if (!(TCCR1B & _BV(CS11))) {
+            TCNT1 = 0;
+            TCCR1B |= _BV(CS11); /* prescaler 8, as board_init set it */
+        }
+    }
+}
 static uint8_t homing_told;     /* the core has been told homing is on */
 
 void board_start(cyl_core_t *core)
 {
     cyl_estop_because(core, "homing");
     motion_home();
+    wake_steps();
     homing_told = 1;
 }
 
@@ -109,7 +127,11 @@ void board_poll(cyl_core_t *core)
 
 /* ---- what the protocol core asks of the board ---- */
 void cyl_board_measured(int32_t wire[4]) { motion_measured(wire); }
-void cyl_board_target(const int32_t wire[4]) { motion_target(wire); }
+void cyl_board_target(const int32_t wire[4])
+{
+    motion_target(wire);
+    wake_steps();
+}
 void cyl_board_estop(void)
 {
     if (motion_stop())
@@ -121,6 +143,7 @@ uint8_t cyl_board_resume(void)
         return 1;
     unsure = 0; /* homing was interrupted or failed, or steps may have been lost: home before anything moves */
     motion_home();
+    wake_steps();
     return 0;
 }
 uint8_t cyl_board_moving(void) { return motion_moving(); }

@@ -10,6 +10,9 @@
  * - the bytes the firmware transmits are watched too: the pulse count when it starts each EST reply is kept;
  *   when nobody reads the pty and it is full, a byte is dropped, as a UART sends into an unplugged cable.
  *
+ * The simulation keeps to the wall clock (it sleeps when it is ahead): the firmware's time is a real board's,
+ * and an idle board costs the machine little. On a busy machine it may fall behind, never run ahead.
+ *
  * stdin takes commands, one a line: "dump" prints the state (see report()). End of file on stdin ends it.
  * Usage: cylplan-sim FIRMWARE.elf [START_OFFSET_STEPS] [--never-closes J]
  *        (each joint starts START_OFFSET_STEPS above home; default 40)
@@ -20,6 +23,7 @@
 #include <poll.h>
 #include <pty.h>
 #include <termios.h>
+#include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -335,7 +339,17 @@ int main(int argc, char **argv)
     }
     printf("\npty %s\n", pty_name);
     fflush(stdout);
+    struct timespec began;
+    clock_gettime(CLOCK_MONOTONIC, &began);
     for (long k = 0;; k++) {
+        if ((k & 4095) == 0) { /* never ahead of the wall clock: a real board's time, and no CPU burnt for nothing */
+            struct timespec now;
+            clock_gettime(CLOCK_MONOTONIC, &now);
+            double wall = (double)(now.tv_sec - began.tv_sec) + 1e-9 * (double)(now.tv_nsec - began.tv_nsec);
+            double ahead = (double)avr->cycle / (double)avr->frequency - wall;
+            if (ahead > 0.002)
+                usleep((useconds_t)(ahead > 0.02 ? 20000 : ahead * 1e6));
+        }
         unsigned long long before = avr->cycle;
         int was = avr->state;
         int state = avr_run(avr);
