@@ -57,7 +57,14 @@ def _two_numbers(field_name: str, value: object) -> tuple[float, float]:
         low, high = (float(v) for v in value)  # type: ignore[attr-defined]
     except (TypeError, ValueError):
         raise SceneError(field_name, value, "must be two numbers [low, high]") from None
+    except OverflowError:  # an int beyond any float, such as 10**400
+        raise SceneError(field_name, value, "must be two finite numbers [low, high]") from None
     return low, high
+
+
+#: The largest length (and prismatic limit) an arm may have, mm: a kilometre. Beyond it the squares the
+#: geometry takes lose their millimetres (and 1e308 overflows to an infinite reach).
+MAX_LENGTH_MM = 1e6
 
 
 class ArmGeometry:
@@ -158,12 +165,17 @@ class Arm:
     def __post_init__(self):
         for name in ("d1", "a2", "a3", "d4"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or \
+                    not (isinstance(value, int) or math.isfinite(value)):
                 raise SceneError(f"arm.{name}", value, "must be a finite number of millimetres")
+            if abs(value) > MAX_LENGTH_MM:  # also an int beyond any float, such as 10**400
+                raise SceneError(f"arm.{name}", value, f"must be within ±{MAX_LENGTH_MM:.0f} mm (a kilometre)")
         for name in ("q1_limits", "q2_limits", "q3_limits", "q4_limits"):
             low, high = _two_numbers(f"arm.{name}", getattr(self, name))
             if not (math.isfinite(low) and math.isfinite(high) and low < high):
                 raise SceneError(f"arm.{name}", (low, high), "must be two finite numbers [low, high] with low < high")
+            if name in ("q2_limits", "q3_limits") and max(abs(low), abs(high)) > MAX_LENGTH_MM:
+                raise SceneError(f"arm.{name}", (low, high), f"must be within ±{MAX_LENGTH_MM:.0f} mm (a kilometre)")
             object.__setattr__(self, name, (low, high))
         if self.q1_limits[1] - self.q1_limits[0] >= 2 * math.pi:
             raise SceneError("arm.q1_limits", self.q1_limits, "must span less than a full turn")

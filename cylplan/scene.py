@@ -136,6 +136,9 @@ class Scene:
     @classmethod
     def loads(cls, text: str) -> "Scene":
         """A validated scene from JSON text (integers of more than 40 digits are refused, never converted)."""
+        if not isinstance(text, (str, bytes, bytearray)):
+            raise SceneError("(file)", type(text).__name__, "must be JSON text (a str or bytes): "
+                             "Scene.load(path) reads a file, Scene.from_dict(data) takes parsed JSON")
         try:
             data = parse_json(text)
         except ValueError as error:  # json.JSONDecodeError is one

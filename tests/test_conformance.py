@@ -32,6 +32,7 @@ class Wire:
     def __init__(self, url):
         self.port = serial.serial_for_url(url, timeout=2.0)
         self.seq = 100
+        self.damaged = 0
 
     def send(self, data: bytes) -> None:
         self.port.write(data)
@@ -43,7 +44,10 @@ class Wire:
             self.port.timeout = max(0.01, deadline - time.monotonic())
             line = self.port.read_until(b"\n", p.MAX_FRAME)
             if line.endswith(b"\n"):
-                return p.decode(line)
+                try:
+                    return p.decode(line)
+                except p.ProtocolError:  # bytes of an answer lost on a full line (a host that read late):
+                    self.damaged += 1    # damage, as a host takes it, never a wrong answer
         return None
 
     def ask(self, kind, *fields, seq=None):
@@ -541,14 +545,12 @@ def test_the_c_core_answers_every_fuzzed_stream_as_the_emulator_does():
             c.close()
 
 
-def test_an_est_at_each_of_the_64_places_of_a_burst_stops_the_controller(controller, wire):
+def test_an_est_at_each_of_the_64_places_of_a_burst_stops_the_controller(wire):
     """For every position k of a 64-frame burst (STA, LIM, HEL and DIA requests), an EST there: the controller
     ends e-stopped and resumes on RES. A STA sent once the line is quiet (again until answered) reads the state
-    after each burst. simavr runs the AVR at a fraction of real time, so there every fourth place and the
-    last (17 of the 64: the frames are 12 to 17 bytes, so the EST still starts at every offset of its ring)."""
+    after each burst."""
     kinds = [("STA",), ("LIM",), ("HEL", 1), ("DIA",)]
-    places = [*range(0, 64, 4), 63] if controller.kind == "avr" else range(64)
-    for position in places:
+    for position in range(64):
         first = 2000 + 70 * position
         frames = [p.encode(first + k, *kinds[k % 4]) for k in range(64)]
         frames[position] = p.encode(first + position, "EST")

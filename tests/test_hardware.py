@@ -264,3 +264,34 @@ def test_a_plan_resampled_for_the_rate_passes_the_check_and_keeps_its_path():
 def test_connect_to_nothing_is_a_typed_error():
     with pytest.raises(cylplan.HardwareError, match="cannot open"):
         connect("/dev/does-not-exist")
+
+
+def test_connect_allows_for_a_board_that_resets_when_its_port_opens(tmp_path):
+    """Opening an Arduino's USB port resets it (DTR): its bootloader is silent for a second or two. The
+    emulator plays that board (``boot_seconds``); under a USB port's name (a link ``ttyACM0`` to its pty),
+    ``connect`` keeps asking HEL for 3 s and gets its answer; under a name that resets nothing it gives up
+    after its usual attempts and says the controller was silent."""
+    from cylplan.hardware.link import stop_emulator
+
+    silent, silent_url = start_emulator({"boot_seconds": 4.0}, transport="pty")
+    booting, booting_url = start_emulator({"boot_seconds": 2.0}, transport="pty")
+    try:
+        with pytest.raises(cylplan.HardwareError, match="silent"):
+            connect(silent_url, timeout=0.05, retries=20)
+        usb = tmp_path / "ttyACM0"
+        usb.symlink_to(booting_url)
+        with connect(str(usb), timeout=0.05, retries=20) as link:
+            assert link.name and link.status()["state"] == "idle"
+    finally:
+        stop_emulator(silent)
+        stop_emulator(booting)
+
+
+@pytest.mark.parametrize("url, resets", [
+    ("/dev/ttyACM0", True), ("/dev/ttyUSB12", True), ("/dev/cu.usbmodem1101", True), ("COM3", True),
+    ("/dev/pts/4", False), ("socket://127.0.0.1:5000", False), ("/dev/ttyS0", False), ("COM3x", False),
+])
+def test_which_ports_are_taken_for_a_board_that_resets_on_open(url, resets):
+    from cylplan.hardware.link import _resets_on_open
+
+    assert _resets_on_open(url) is resets

@@ -26,6 +26,7 @@ BAD = st.one_of(
     st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), max_size=5).map(tuple),
     st.lists(st.integers(-5, 5), max_size=5), st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
     st.just(np.array([np.nan, 1.0])), st.just(float("nan")), st.just(-1.0), st.just(0), st.just(1e308),
+    st.just(10**400), st.just((0, 10**400)), st.just((0, "x")), st.just((0, 1, 2)), st.just((-1e308, 1e308)),
 )
 
 
@@ -56,6 +57,36 @@ quick = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCh
 @given(field=st.sampled_from(ARM_FIELDS), value=BAD)
 def test_arm(field, value):
     accepted_or_typed(lambda: cylplan.Arm(**{field: value}), field)
+
+
+@quick
+@given(field=st.sampled_from(ARM_FIELDS), value=BAD)
+def test_an_arm_that_is_accepted_has_a_finite_workspace(field, value):
+    try:
+        arm = cylplan.Arm(**{field: value})
+    except CylplanError:
+        return
+    assert np.isfinite(arm.limits).all()
+    for q in (arm.limits[:, 0], arm.limits.mean(axis=1), arm.limits[:, 1]):  # the reach is finite everywhere
+        assert np.isfinite(arm.fk(q)).all(), (field, value)
+
+
+@pytest.mark.parametrize("make, field", [
+    (lambda: cylplan.Arm(q1_limits=5), "q1_limits"), (lambda: cylplan.Arm(q1_limits=(0, "x")), "q1_limits"),
+    (lambda: cylplan.Arm(q1_limits=(0, 1, 2)), "q1_limits"), (lambda: cylplan.Arm(q2_limits=(0, 10**400)), "q2_limits"),
+    (lambda: cylplan.Arm(a2=1e308), "a2"), (lambda: cylplan.Arm(q3_limits=(0, 1e300)), "q3_limits"),
+    (lambda: cylplan.Scene.loads(None), "(file)"), (lambda: cylplan.Scene.loads(42), "(file)"),
+])
+def test_the_misuses_the_issue_found_are_typed_errors(make, field):
+    with pytest.raises(CylplanError) as raised:
+        make()
+    assert field in str(raised.value)
+
+
+@quick
+@given(value=BAD)
+def test_scene_loads(value):
+    accepted_or_typed(lambda: cylplan.Scene.loads(value), "(file)")
 
 
 @quick

@@ -68,7 +68,7 @@ class Device:
         self.args = args
         self.rng = np.random.default_rng(args.seed)
         self.accepted = 0
-        self.stall_until = 0.0
+        self.stall_until = time.monotonic() + (args.boot_seconds or 0.0)  # a board's bootloader after a reset
         self.disconnect_pending = False
         self.owner = None  # the client in control of the stream (BEG, SET, RES)
         self.log = open(args.log, "a", buffering=1) if args.log else None
@@ -427,6 +427,7 @@ OPTIONS = {
     "corrupt": (float, 0.0, 0.2, 0.0, "probability of damaging each byte, both ways"),
     "stall_after": (int, 1, 10**9, None, "go silent after accepting this many sets"),
     "stall_seconds": (float, 0.0, 60.0, 1.0, "how long the stall lasts, s"),
+    "boot_seconds": (float, 0.0, 10.0, 0.0, "silent this long after starting, s (an Arduino's bootloader)"),
     "disconnect_after": (int, 1, 10**9, None, "drop the link after this many sets"),
     "seed": (int, 0, 2**32 - 1, 0, "seed of the fault generator"),
     "idle_timeout": (float, 0.1, 3600.0, 30.0, "disconnect a TCP client silent this long, s"),

@@ -60,7 +60,7 @@ def check_number(name: str, value, low: float, high: float, kind=float):
     if isinstance(value, bool) or not isinstance(value, numbers.Real if kind is float else numbers.Integral):
         raise HardwareSettingError(name, value, f"must be {'a number' if kind is float else 'an integer'} "
                                    f"in [{low:g}, {high:g}]")
-    if not (math.isfinite(value) and low <= value <= high):
+    if not (low <= value <= high and math.isfinite(value)):  # the range first: 10**400 is no float
         raise HardwareSettingError(name, value, f"must be in [{low:g}, {high:g}]")
     return kind(value)
 
@@ -826,8 +826,9 @@ BOOT_SECONDS = 3.0
 
 
 def _resets_on_open(url: str) -> bool:
-    """A USB serial port of an Arduino-class board (opening it pulls DTR, which resets the board)."""
-    return isinstance(url, str) and bool(re.match(r"(/dev/tty(ACM|USB)|/dev/cu\.|COM\d)", url))
+    """A USB serial port of an Arduino-class board (opening it pulls DTR, which resets the board): a name
+    like ``/dev/ttyACM0``, ``/dev/ttyUSB0`` (also a link of that name), ``/dev/cu.usbmodem1101`` or ``COM3``."""
+    return isinstance(url, str) and bool(re.search(r"(^|/)(tty(ACM|USB)\d+|cu\.\S+)$|^COM\d+$", url))
 
 
 def connect(url: str, *, arm: Arm | None = None, timeout: float = 0.05, retries: int = 30, baudrate: int = 115200) -> Link:

@@ -33,6 +33,7 @@
 #include "sim_elf.h"
 #include "avr_ioport.h"
 #include "avr_uart.h"
+#include "avr_extint.h"
 
 #include "../config.h" /* the arm: units, limits, home; not its pins */
 #include "ramps14_pins.h"
@@ -307,6 +308,12 @@ int main(int argc, char **argv)
     }
     avr_load_firmware(avr, &f);
     avr->frequency = 16000000;
+    /* Home switches close to ground on INT3, INT4 and INT5's pins (D18, D2, D3). simavr's default ("strict")
+     * level trigger polls such a pin every cycle while it is low, whether or not its interrupt is enabled,
+     * which kept the simulation at a quarter of real time and a whole CPU busy. The firmware uses no
+     * external interrupt; a low level then only raises its flag, as on the chip. */
+    for (uint8_t n = 0; n < EXTINT_COUNT; n++)
+        avr_extint_set_strict_lvl_trig(avr, n, 0);
     for (int j = 0; j < 4; j++) {
         int32_t u = units[j];
         home_steps[j] = (home_wire[j] >= 0 ? home_wire[j] + u / 2 : home_wire[j] - u / 2) / u;
