@@ -304,8 +304,17 @@ class HardwareCell(widgets.VBox):
             self.error = error
             self._say("e-stopped", f"e-stopped: clearing failed: {error}")
             return
+        try:
+            rehomed = self.link.status()["last"] == -1 and self._done() > 0
+        except HardwareError:
+            rehomed = False
         with self._lock:
             self.workspace_clear.value = False
+            if rehomed:  # PROTOCOL.md, Homing: steppers stopped at speed may have lost steps
+                self._say("e-stop cleared", "e-stop cleared: the controller homed its joints again (they may have "
+                          "lost steps in the e-stop), so the arm is at home and the stream starts over: tick \"the "
+                          "arm's workspace is clear\" again, then press Stream")
+                return
             self._say("e-stop cleared", f"e-stop cleared, stream held at set {self._done()} of {self._total}: tick "
                       "\"the arm's workspace is clear\" again, then press Resume to continue or Stream to start over")
 
