@@ -28,9 +28,11 @@ core328: $(BUILD)/core328/cylplan-core.elf
 host: $(BUILD)/host/cylplan-host
 sim: $(BUILD)/sim/cylplan-sim
 
-$(BUILD)/mega2560/cylplan.elf: avr/main_avr.c avr/board_avr.c avr/board_avr.h $(CORE) $(MOTION) $(HEADERS)
+$(BUILD)/mega2560/cylplan.elf: avr/main_avr.c avr/controller_avr.c avr/controller_avr.h avr/board_avr.c avr/board_avr.h \
+		$(CORE) $(MOTION) $(HEADERS)
 	@mkdir -p $(@D)
-	$(AVR_CC) -mmcu=atmega2560 $(AVR_FLAGS) -o $@ avr/main_avr.c avr/board_avr.c $(CORE) $(MOTION) $(AVR_LINK)
+	$(AVR_CC) -mmcu=atmega2560 $(AVR_FLAGS) -o $@ avr/main_avr.c avr/controller_avr.c avr/board_avr.c $(CORE) $(MOTION) \
+	  $(AVR_LINK)
 
 $(BUILD)/mega2560/cylplan.hex: $(BUILD)/mega2560/cylplan.elf
 	$(AVR_OBJCOPY) -O ihex -R .eeprom -R .mmcu $< $@

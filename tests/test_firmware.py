@@ -172,7 +172,8 @@ def test_the_arduino_sketch_compiles_with_arduino_mk(tmp_path):
 SKETCH_COPIES = {"src/config.h": "config.h", "src/core/cylproto.c": "core/cylproto.c",
                  "src/core/cylproto.h": "core/cylproto.h", "src/core/motion.c": "core/motion.c",
                  "src/core/motion.h": "core/motion.h", "src/avr/board_avr.c": "avr/board_avr.c",
-                 "src/avr/board_avr.h": "avr/board_avr.h"}
+                 "src/avr/board_avr.h": "avr/board_avr.h", "src/avr/controller_avr.c": "avr/controller_avr.c",
+                 "src/avr/controller_avr.h": "avr/controller_avr.h"}
 
 
 def test_the_sketch_folder_holds_the_firmware_sources_as_they_are():
