@@ -37,10 +37,12 @@ class OutOfWorkspace(CylplanError, ValueError):
 
 
 class HardwareError(CylplanError, RuntimeError):
-    """The link to a controller failed; ``last_acknowledged`` says where to resume."""
+    """The link to a controller failed; ``last_acknowledged`` says where to resume, and ``refused`` is the
+    controller's NAK reason when it refused the request (``"unknown"``, ``"busy"``, …), else None."""
 
-    def __init__(self, message: str, last_acknowledged: int | None = None):
+    def __init__(self, message: str, last_acknowledged: int | None = None, refused: str | None = None):
         self.last_acknowledged = last_acknowledged
+        self.refused = refused
         super().__init__(message)
 
 

@@ -318,6 +318,8 @@ class LyingController:
         if kind == "SET":
             self.last = int(fields[0])
             return [fields[0], "0", "200000", "200000", "0"]
+        if kind == "DIA":
+            return ["0", "0", "15", "none"]
         return [str(self.last)]
 
     def _serve(self):
@@ -382,7 +384,26 @@ LIES = {
     "replies to other sequence numbers": lie_about("ACK", lambda s, h: frame(str((s + 7) % 65536), "ACK", h)),
     "a megabyte without a newline": lie_about("ACK", lambda s, h: b"$" + b"7" * (1 << 20)),
     "bytes that are not ASCII": lie_about("HEL", lambda s, h: b"$\xff\xfe\x00*0000\n"),
+    "DIA with 2 fields": lie_about("DIA", lambda s, h: frame(str(s), "DIA", h[:2])),
+    "DIA homed 99": lie_about("DIA", lambda s, h: frame(str(s), "DIA", ["0", "0", "99", "none"])),
+    "DIA with a negative count": lie_about("DIA", lambda s, h: frame(str(s), "DIA", ["-1", "0", "15", "none"])),
+    "DIA with a reason of 40 characters": lie_about("DIA", lambda s, h: frame(str(s), "DIA", ["0", "0", "15", "x" * 40])),
 }
+
+
+@pytest.mark.parametrize("dia", ["honest", "NAK unknown"])
+def test_the_fake_controller_without_a_lie_streams(dia):
+    """The fake behind the lies is a good controller (so each lie below is what fails), also as one that
+    predates DIA and refuses it: then diagnostics() is None and nothing else changes."""
+    old = lie_about("DIA", lambda s, h: frame(str(s), "NAK", [str(s), "unknown"])) if dia == "NAK unknown" else \
+        (lambda kind, seq, honest: None)
+    liar = LyingController(old)
+    try:
+        with connect(liar.url, timeout=0.05, retries=5) as link:
+            assert link.stream(trajectory(20), rate_hz=20, progress=False).status == "completed"
+            assert (link.diagnostics() is None) == (dia == "NAK unknown")
+    finally:
+        liar.close()
 
 
 @pytest.mark.parametrize("name", list(LIES))
@@ -391,8 +412,9 @@ def test_a_lying_controller_gets_a_hardware_error_and_nothing_else(name):
     try:
         with pytest.raises(cylplan.HardwareError) as info:
             with connect(liar.url, timeout=0.05, retries=5) as link:
-                link.stream(trajectory(20), rate_hz=200, progress=False)
+                link.stream(trajectory(20), rate_hz=20, progress=False)
         assert str(info.value)
+        assert "would move at" not in str(info.value)  # the lie failed it, not the host's own speed check
     finally:
         liar.close()
 
@@ -420,9 +442,9 @@ def test_a_lying_controller_from_a_seeded_generator_only_ever_raises_hardware_er
         liar = LyingController(lie)
         try:
             with connect(liar.url, timeout=0.05, retries=4) as link:
-                link.stream(trajectory(10), rate_hz=200, progress=False)
-        except cylplan.HardwareError:
-            pass  # anything else is a failure of this test
+                link.stream(trajectory(10), rate_hz=20, progress=False)
+        except cylplan.HardwareError as error:  # anything else is a failure of this test
+            assert "would move at" not in str(error)  # the lie was met, not the host's own speed check
         finally:
             liar.close()
 

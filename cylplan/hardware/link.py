@@ -368,8 +368,8 @@ class Link:
     def _refused(self, kind: str, reason: str, last=None):
         if reason == "busy":
             raise HardwareError(f"{self.where} refused {kind} (busy): another host is in control of its stream; "
-                                "close that link or wait for its idle timeout", last_acknowledged=last)
-        raise HardwareError(f"{self.where} refused {kind} ({reason})", last_acknowledged=last)
+                                "close that link or wait for its idle timeout", last_acknowledged=last, refused=reason)
+        raise HardwareError(f"{self.where} refused {kind} ({reason})", last_acknowledged=last, refused=reason)
 
     # ------------------------------------------------------- handshake
     def _handshake(self) -> str:
@@ -439,7 +439,7 @@ class Link:
         try:
             return self.request("DIA", parse=parse)
         except HardwareError as error:
-            if "(unknown)" in str(error):
+            if error.refused == "unknown":
                 return None
             raise
 

@@ -35,8 +35,8 @@ static volatile uint16_t tx_head, tx_tail;
 static cyl_core_t core;
 
 /* The EST sniffer: every byte the receiver gets passes here first, before the ring, so an EST is honoured
- * even when the ring is full (a burst of requests while the main loop sends long replies) and its frame is
- * lost from the ring. It recognises only an intact EST frame, "$<seq>,EST[,fields]*<CRC>\n" with its CRC right,
+ * even when the ring is full (a burst longer than the ring while the main loop is busy answering and the
+ * joints move) and its frame is lost from the ring. It recognises only an intact EST frame, "$<seq>,EST[,fields]*<CRC>\n" with its CRC right,
  * exactly what the core would act on; the host resends EST until answered, so the answer comes later. */
 #define EST_MAX 32
 static uint8_t est_buf[EST_MAX];

@@ -88,8 +88,6 @@ static char tx[128];
 static size_t tx_len;
 static long at_line_start;
 static long rx_bytes, tx_bytes, tx_unread;
-static unsigned long long busy_cycles;
-static unsigned long long rx_newline_cycle, latency_max; /* cycles from a request's newline to its answer */ /* cycles the CPU ran (not asleep): how loaded the firmware is */
 static int pty_master = -1;
 
 static void update_switch(int j)
@@ -152,11 +150,8 @@ static void on_tx(struct avr_irq_t *irq, uint32_t value, void *param)
     tx_bytes++;
     if (write(pty_master, &c, 1) < 0)
         tx_unread++; /* nobody reads the pty and it is full: the byte is gone, as on a wire */
-    if (tx_len == 0) {
+    if (tx_len == 0)
         at_line_start = total;
-        if (rx_newline_cycle && avr->cycle - rx_newline_cycle > latency_max)
-            latency_max = avr->cycle - rx_newline_cycle;
-    }
     if (tx_len < sizeof tx - 1)
         tx[tx_len++] = c;
     if (c == '\n') {
@@ -174,9 +169,8 @@ static void on_rx(struct avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq;
     (void)param;
+    (void)value;
     rx_bytes++;
-    if (value == '\n')
-        rx_newline_cycle = avr->cycle;
 }
 
 /* UART0 <-> a pseudo-terminal, from the simulation's own thread. simavr's uart_pty part (Debian's 1.6) stalls
@@ -242,7 +236,6 @@ static void report(void)
            first_cycle[2], first_cycle[3], last_cycle[0], last_cycle[1], last_cycle[2], last_cycle[3]);
     printf(" start_gap=%llu,%llu,%llu,%llu min_gap=%llu,%llu,%llu,%llu", start_gap[0], start_gap[1], start_gap[2],
            start_gap[3], min_gap[0], min_gap[1], min_gap[2], min_gap[3]);
-    printf(" busy_cycles=%llu latency_max=%llu", busy_cycles, latency_max);
     printf(" reversals=%ld,%ld,%ld,%ld\n", reversals[0], reversals[1], reversals[2], reversals[3]);
     fflush(stdout);
 }
@@ -357,11 +350,7 @@ int main(int argc, char **argv)
             if (ahead > 0.002)
                 usleep((useconds_t)(ahead > 0.02 ? 20000 : ahead * 1e6));
         }
-        unsigned long long before = avr->cycle;
-        int was = avr->state;
         int state = avr_run(avr);
-        if (was == cpu_Running)
-            busy_cycles += avr->cycle - before;
         if (state == cpu_Done || state == cpu_Crashed) {
             printf("crashed state=%d\n", state);
             fflush(stdout);

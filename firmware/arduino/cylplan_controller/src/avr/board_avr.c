@@ -7,6 +7,7 @@
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <string.h>
 #include <util/atomic.h>
 #include <util/delay.h>
 
@@ -121,7 +122,7 @@ void board_poll(cyl_core_t *core)
     uint8_t failure = motion_home_failure();
     if (failure)
         cyl_estop_because(core, home_reason(failure));
-    else if (motion_homed() == 0x0F && core->reason[0] == 'h') /* still "homing": no EST came meanwhile */
+    else if (motion_homed() == 0x0F && strcmp(core->reason, "homing") == 0) /* no EST came meanwhile */
         cyl_release(core);
 }
 
