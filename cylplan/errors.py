@@ -48,3 +48,11 @@ class HardwareError(CylplanError, RuntimeError):
 
 class PathError(FieldError):
     """A file path cylplan will not write (or read): ``field`` names the argument, e.g. ``--out``."""
+
+
+def shown(value: object) -> object:
+    """A value fit for an error message: huge integers and long texts shortened."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
+        return f"<integer of {len(str(abs(value))) if value.bit_length() < 14000 else 'thousands of'} digits>"
+    text = repr(value)
+    return value if len(text) <= 80 else text[:80] + "…"

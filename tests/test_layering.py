@@ -6,7 +6,8 @@ import pathlib
 import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parent.parent / "cylplan"
-ORDER = ["symbolic", "arm", "obstacles", "scene", "vectors", "collision", "virtual_goal", "joints", "bridge", "planner"]
+ORDER = ["symbolic", "arm", "obstacles", "scene", "vectors", "collision", "virtual_goal", "joints", "bridge",
+         "planner_params", "plans", "run_state", "corrected_step", "paper_step", "escapes", "postpass", "planner"]
 ON_TOP = {"viz", "widgets", "hardware", "lessons", "bench", "__main__"}
 
 
@@ -50,3 +51,34 @@ def test_no_module_imports_another_modules_private_names():
     for path in PACKAGE.rglob("*.py"):
         for module, name in imports_of(path):
             assert not (name.startswith("_") and name != "_kinematics"), f"{path.name} imports {module}.{name}"
+
+
+#: Modules and classes still above the sizes below, each with its issue; the list may only shrink.
+STILL_TOO_LONG = {"hardware/link.py": "#24: framing and resends apart from the stream's state machine",
+                  "lessons/exercises.py": "#24: one module per lesson",
+                  "hardware/link.py:Link": "#24", "widgets/hardware.py:HardwareCell": "#24: the view apart from its states"}
+MAX_MODULE_LINES = 600  # "about 500": a reader's sitting
+MAX_CLASS_LINES = 300
+
+
+def test_every_module_and_class_is_short_enough_to_read():
+    too_long = set()
+    for path in PACKAGE.rglob("*.py"):
+        name = str(path.relative_to(PACKAGE))
+        text = path.read_text()
+        if len(text.splitlines()) > MAX_MODULE_LINES:
+            too_long.add(name)
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ClassDef) and node.end_lineno - node.lineno + 1 > MAX_CLASS_LINES:
+                too_long.add(f"{name}:{node.name}")
+    assert too_long <= set(STILL_TOO_LONG), f"too long to read: {sorted(too_long - set(STILL_TOO_LONG))}"
+    assert set(STILL_TOO_LONG) <= too_long, f"now short enough, take off the list: {sorted(set(STILL_TOO_LONG) - too_long)}"
+
+
+def test_the_planner_loop_reads_top_to_bottom_in_one_module():
+    """§6's loop (Fig. 8) is planner.field_loop; the step, the escapes and the post-passes are modules of their own."""
+    tree = ast.parse((PACKAGE / "planner.py").read_text())
+    names = [node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))]
+    assert "field_loop" in names and not any(isinstance(node, ast.ClassDef) for node in tree.body)
+    used = {m for m, _ in imports_of(PACKAGE / "planner.py")}
+    assert {"corrected_step", "paper_step", "escapes", "postpass", "run_state", "plans", "planner_params"} <= used

@@ -149,10 +149,12 @@ print("paper mode:", paper.status.value,
 # ## How is it this fast, and can I change it?
 # A plan takes a few milliseconds, so `SceneEditor` replans while you drag. Two reasons, neither
 # of which changes a single decision: the planner keeps, for each obstacle, a lower bound on its
-# distance and skips the obstacles that are clearly far away (a *Verlet list*); and `planner.py`,
-# `collision.py`, `arm.py` are typed Python that the install also compiles with mypyc, when a C
-# compiler is there. `cylplan.KERNEL` says which is running. **Edit `cylplan/planner.py` and
-# restart the kernel: your edit runs** (as plain Python, until the next install compiles it).
+# distance and skips the obstacles that are clearly far away (a *Verlet list*); and the planner's
+# modules are typed Python that the install also compiles with mypyc, when a C compiler is there.
+# `cylplan.KERNEL` says which is running. The loop of Fig. 8 is `cylplan/planner.py`; one step of
+# the field is `cylplan/corrected_step.py` (the printed one: `paper_step.py`); the escapes and the
+# bridge are `escapes.py` and `postpass.py`. **Edit any of them and restart the kernel: your edit
+# runs** (as plain Python, until the next install compiles it).
 
 # %%
 print(cylplan.KERNEL)
