@@ -17,30 +17,103 @@ Every pose added to a tree keeps the planner's margins (corrected eq. 18–20,
 ``collision.body_hits``) and every motion passes the planner's motion proof
 (``collision.first_motion_hit`` at ``sweep_margin``, samples ``sweep_spacing``
 apart), so every motion is strictly clear. ``densify`` lays the returned path's
-poses along the same motions again; where a tree edge came from a partial
-extension, its middle poses were proven by the sweep, not at the full margins.
+poses along the same motions again, at the same resolution; a tree edge that
+came from a partial extension is tested again as ``densify`` will lay it, so
+every pose of the returned path keeps the full margins too.
 The random samples come from the run's seeded generator, so a seed gives one
 bridge.
+
+Like the field's step, the bridge runs on plain floats (``collision.*_one``,
+``Arm.geometry``) with exact types, so that mypyc compiles it (setup.py): a
+tree extension is a few dozen scalar tests, where numpy's per-call overhead
+would cost ten times the maths. A ``Budget`` (the planner's time budget, or a
+caller's cancel) ends the search between two iterations.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 
 from . import collision
-from .arm import Arm
+from .arm import Arm, ArmGeometry
+from .budget import Budget
+from .collision import Joints, Row
 
 
-@dataclass(frozen=True)
+@mypyc_attr(native_class=False)  # a plain Python class even when compiled: built by the planner and the tests
 class Proof:
     """What a pose and a motion must keep: the planner's margins and its motion proof."""
 
-    margins: tuple[float, float, float]  #: (F, F_z, F_ee) for every pose
-    sweep_margin: float                  #: mm, clearance at the motion samples
-    sweep_spacing: float                 #: mm, largest body motion between two samples
+    def __init__(self, margins: tuple[float, float, float], sweep_margin: float, sweep_spacing: float):
+        self.margins = margins              #: (F, F_z, F_ee) for every pose
+        self.sweep_margin = sweep_margin    #: mm, clearance at the motion samples
+        self.sweep_spacing = sweep_spacing  #: mm, largest body motion between two samples
+
+    def __repr__(self) -> str:
+        return f"Proof(margins={self.margins}, sweep_margin={self.sweep_margin}, sweep_spacing={self.sweep_spacing})"
+
+
+class _Checks:
+    """A ``Proof`` over one scene, as typed fields for the inner loop."""
+
+    def __init__(self, arm: Arm, obstacles: np.ndarray, proof: Proof):
+        self.g: ArmGeometry = arm.geometry
+        self.rows: list[Row] = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in np.asarray(obstacles)]
+        margins = proof.margins
+        self.f: float = float(margins[0])
+        self.f_z: float = float(margins[1])
+        self.f_ee: float = float(margins[2])
+        self.sweep_margin: float = float(proof.sweep_margin)
+        self.sweep_spacing: float = float(proof.sweep_spacing)
+        self.sweep_reach: float = collision.hit_reach(self.sweep_margin, self.sweep_margin, self.sweep_margin)
+
+    def keeps_margins(self, q: Joints) -> bool:
+        body = collision.body_one(self.g, q[0], q[1], q[2])
+        for row in self.rows:
+            if collision.body_hits_one(body, row, self.f, self.f_z, self.f_ee):
+                return False
+        return True
+
+    def segment(self, a: Joints, b: Joints, step: float) -> list[Joints]:
+        """Poses along the joint-space line a→b, no body point moving more than ``step`` between two; b exactly."""
+        count = max(1, int(math.ceil(collision.max_body_motion_one(self.g, a, b) / step)))
+        out: list[Joints] = [a]
+        for j in range(1, count):
+            t = j / count
+            out.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])))
+        out.append(b)  # exactly: the end is an accepted pose, compared by value
+        return out
+
+    def clear_prefix(self, poses: list[Joints], exempt_last: bool) -> int:
+        """How many poses of ``poses`` (the first already accepted) can be walked in order, all proven clear.
+
+        Returns k ≥ 1: poses[:k] are joined by proven motions, and every pose
+        among them but the first (and the last, when ``exempt_last`` says it is
+        an accepted pose too) keeps the margins.
+        """
+        usable = len(poses)
+        for k in range(1, len(poses)):
+            if k == len(poses) - 1 and exempt_last:
+                break
+            if not self.keeps_margins(poses[k]):
+                usable = k
+                break
+        if usable < 2:
+            return 1
+        prefix = poses[:usable]
+        margin = self.sweep_margin
+        for k in collision.suspect_motions(self.g, prefix, self.rows, self.sweep_reach):
+            if collision.motion_meets(self.g, prefix[k], prefix[k + 1], self.rows, margin, self.sweep_spacing):
+                return k + 1
+        return usable
+
+    def segment_clear(self, a: Joints, b: Joints, step: float) -> bool:
+        """Is all of the joint-space line a→b proven clear (its ends exempt from the margins)?"""
+        poses = self.segment(a, b, step)
+        return self.clear_prefix(poses, True) == len(poses)
 
 
 def joint_scale(arm: Arm) -> np.ndarray:
@@ -48,92 +121,71 @@ def joint_scale(arm: Arm) -> np.ndarray:
     return np.array([arm.workspace_bounds().r_outer, 1.0, 1.0])
 
 
-def poses_keep_margins(arm: Arm, q: np.ndarray, obstacles: np.ndarray, proof: Proof) -> np.ndarray:
-    """(M,) True where the pose q (M, 3) keeps the planner's margins from every obstacle."""
-    if len(obstacles) == 0:
-        return np.ones(len(q), dtype=bool)
-    hits = np.asarray(collision.body_hits(arm, _with_q4(q), obstacles, *proof.margins).any(axis=-1))
-    return np.logical_not(hits)
-
-
-def first_bad_motion(arm: Arm, q: np.ndarray, obstacles: np.ndarray, proof: Proof) -> int | None:
-    """Index k of the first motion q[k]→q[k+1] that fails the motion proof, or None."""
-    return collision.first_motion_hit(arm, _with_q4(q), obstacles, proof.sweep_margin, proof.sweep_spacing)
-
-
 def segment_poses(arm: Arm, q_a: np.ndarray, q_b: np.ndarray, step: float) -> np.ndarray:
     """Poses (K+1, 3) along the joint-space line q_a→q_b, no body point moving more than ``step`` between two."""
-    motion = float(collision.max_body_motion(arm, _with_q4(q_a), _with_q4(q_b)))
-    count = max(1, int(math.ceil(motion / step)))
-    t = np.linspace(0.0, 1.0, count + 1)[:, None]
-    poses = q_a + t * (q_b - q_a)
-    poses[-1] = q_b  # exactly: the end is an accepted pose, compared by value
-    return poses
-
-
-def clear_prefix(arm: Arm, poses: np.ndarray, obstacles: np.ndarray, proof: Proof, exempt_last: bool) -> int:
-    """How many poses of ``poses`` (the first is already accepted) can be walked in order, all proven clear.
-
-    Returns k ≥ 1: poses[:k] are joined by proven motions, and every pose
-    among them but the first (and the last, when ``exempt_last`` says it is an
-    accepted pose too) keeps the margins.
-    """
-    keep = poses_keep_margins(arm, poses, obstacles, proof)
-    keep[0] = True
-    if exempt_last:
-        keep[-1] = True
-    usable = len(poses) if keep.all() else int(np.argmin(keep))
-    if usable < 2:
-        return 1
-    bad = first_bad_motion(arm, poses[:usable], obstacles, proof)
-    return usable if bad is None else bad + 1
+    checks = _Checks(arm, np.zeros((0, 4)), Proof((0.0, 0.0, 0.0), 1.0, 1.0))
+    return np.array(checks.segment(_joints(q_a), _joints(q_b), step))
 
 
 def segment_clear(arm: Arm, q_a: np.ndarray, q_b: np.ndarray, obstacles: np.ndarray, proof: Proof,
                   step: float) -> np.ndarray | None:
     """The poses of the joint-space line q_a→q_b when all of it is proven clear (ends exempt), else None."""
-    poses = segment_poses(arm, q_a, q_b, step)
-    return poses if clear_prefix(arm, poses, obstacles, proof, exempt_last=True) == len(poses) else None
+    checks = _Checks(arm, obstacles, proof)
+    poses = checks.segment(_joints(q_a), _joints(q_b), step)
+    return np.array(poses) if checks.clear_prefix(poses, True) == len(poses) else None
 
 
 class _Tree:
-    """An RRT: poses (scaled for nearest-neighbour search) and each pose's parent."""
+    """An RRT: poses and each pose's parent; distances scaled so that a unit of each joint is about 1 mm.
 
-    def __init__(self, chain: np.ndarray, scale: np.ndarray, capacity: int):
+    The nearest node is found by a scan of all of them: compiled, a few
+    nanoseconds a node, faster at the sizes a bridge reaches within its budget
+    than the cells or k-d trees that would avoid the scan (measured).
+    """
+
+    def __init__(self, chain: list[Joints], q1_scale: float):
         """A tree whose first nodes are ``chain``: each pose the child of the one before (a path already proven)."""
-        self.q = np.empty((max(capacity, 2 * len(chain)), 3))
-        self.scaled = np.empty_like(self.q)
-        self.parent = np.empty(len(self.q), dtype=int)
-        self.scale = scale
-        self.size = 0
+        self.q: list[Joints] = []
+        self.parent: list[int] = []
+        self.q1_scale: float = q1_scale
         for k, q in enumerate(chain):
             self.add(q, k - 1)
 
-    def add(self, q: np.ndarray, parent: int) -> int:
-        if self.size == len(self.q):
-            grow = len(self.q)
-            self.q = np.concatenate([self.q, np.empty((grow, 3))])
-            self.scaled = np.concatenate([self.scaled, np.empty((grow, 3))])
-            self.parent = np.concatenate([self.parent, np.empty(grow, dtype=int)])
-        self.q[self.size], self.scaled[self.size], self.parent[self.size] = q, q * self.scale, parent
-        self.size += 1
-        return self.size - 1
+    def add(self, q: Joints, parent: int) -> int:
+        self.q.append(q)
+        self.parent.append(parent)
+        return len(self.q) - 1
 
-    def nearest(self, q: np.ndarray) -> int:
-        d = self.scaled[: self.size] - q * self.scale
-        return int(np.argmin(np.einsum("ij,ij->i", d, d)))
+    def gap(self, a: Joints, b: Joints) -> float:
+        d0 = (b[0] - a[0]) * self.q1_scale
+        return math.sqrt(d0 * d0 + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]))
 
-    def branch(self, k: int) -> list[np.ndarray]:
+    def nearest(self, q: Joints) -> int:
+        s = self.q1_scale
+        best, at = math.inf, 0
+        k = 0
+        for p in self.q:
+            d0 = (p[0] - q[0]) * s
+            d1 = p[1] - q[1]
+            d2 = p[2] - q[2]
+            d = d0 * d0 + d1 * d1 + d2 * d2
+            if d < best:
+                best, at = d, k
+            k += 1
+        return at
+
+    def branch(self, k: int) -> list[Joints]:
         """Poses from node k back to the root."""
-        out = []
+        out: list[Joints] = []
         while k >= 0:
             out.append(self.q[k])
-            k = int(self.parent[k])
+            k = self.parent[k]
         return out
 
 
 def rrt_connect(arm: Arm, obstacles: np.ndarray, start_chain, q_goal, proof: Proof, rng: np.random.Generator,
-                iterations: int, step: float = 150.0, resolution: float = 12.0) -> np.ndarray | None:
+                iterations: int, step: float = 150.0, resolution: float = 12.0,
+                budget: Budget | None = None) -> np.ndarray | None:
     """A proven-clear joint path (K, 3) from start_chain[0] to q_goal by RRT-Connect, or None within ``iterations``.
 
     ``start_chain`` (M, 3) is a path already proven from its first pose (the
@@ -143,106 +195,127 @@ def rrt_connect(arm: Arm, obstacles: np.ndarray, start_chain, q_goal, proof: Pro
     the joint limits, extends one tree toward it by at most ``step`` (mm of
     end-effector motion), and pulls the other tree toward the new pose as far
     as proven clear (the "connect" heuristic); then the trees swap roles.
-    Motions are checked with poses at most ``resolution`` mm apart.
+    Motions are checked with poses at most ``resolution`` mm apart. A spent
+    ``budget`` ends the search with None (``budget.reason`` says why).
     """
-    scale = joint_scale(arm)
-    low, high = arm.limits[:3, 0], arm.limits[:3, 1]
-    chain = np.asarray(start_chain, dtype=float).reshape(-1, 3)
-    q_goal = np.asarray(q_goal, dtype=float)[:3]
-    if segment_clear(arm, chain[-1], q_goal, obstacles, proof, resolution) is not None:
-        return np.vstack([chain, q_goal])
-    from_start = _Tree(chain, scale, 256)
-    trees = [from_start, _Tree(q_goal[None, :], scale, 256)]
+    checks = _Checks(arm, obstacles, proof)
+    scale = float(joint_scale(arm)[0])
+    low, high = _joints(arm.limits[:3, 0]), _joints(arm.limits[:3, 1])
+    chain = [_joints(q) for q in np.asarray(start_chain, dtype=float).reshape(-1, 3)]
+    goal = _joints(q_goal)
+    if checks.segment_clear(chain[-1], goal, resolution):
+        return np.array(chain + [goal])
+    from_start = _Tree(chain, scale)
+    grow, other = from_start, _Tree([goal], scale)
     for _ in range(iterations):
-        grow, other = trees
+        if budget is not None and budget.spent():
+            return None
         sample = _sample(rng, low, high)
-        new = _extend(arm, grow, sample, obstacles, proof, step, resolution, whole=False)
-        if new is not None:
-            reached = _extend(arm, other, grow.q[new], obstacles, proof, step, resolution, whole=True)
-            if reached is not None and np.array_equal(other.q[reached], grow.q[new]):
+        new = _extend(checks, grow, sample, step, resolution, False)
+        if new >= 0:
+            reached = _extend(checks, other, grow.q[new], step, resolution, True)
+            if reached >= 0 and other.q[reached] == grow.q[new]:
                 a, b = grow.branch(new)[::-1], other.branch(reached)[1:]
                 path = np.array(a + b)
                 return path if grow is from_start else path[::-1]
-        trees.reverse()
+        grow, other = other, grow
     return None
 
 
-def _sample(rng: np.random.Generator, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+def _sample(rng: np.random.Generator, low: Joints, high: Joints) -> Joints:
     """A pose drawn inside the limits; one in four on a face of the limits box that passes obstacles.
 
     A cylindrical arm gets past a post by rising over it (q2 at its top) or by
     drawing its arm in short of it (q3 at its bottom): narrow slabs of joint
     space that uniform samples seldom hit, and that thin posts near the core
-    make the only way through.
+    make the only way through. (Four numbers in one draw: a draw costs more
+    than the arithmetic.)
     """
-    q = rng.uniform(low, high)
-    face = rng.random()
+    u = rng.random(4).tolist()
+    q1 = low[0] + (high[0] - low[0]) * float(u[0])
+    q2 = low[1] + (high[1] - low[1]) * float(u[1])
+    q3 = low[2] + (high[2] - low[2]) * float(u[2])
+    face = float(u[3])
     if face < 0.125:
-        q[2] = low[2]
+        q3 = low[2]
     elif face < 0.25:
-        q[1] = high[1]
-    return q
+        q2 = high[1]
+    return (q1, q2, q3)
 
 
-def _extend(arm: Arm, tree: _Tree, target: np.ndarray, obstacles: np.ndarray, proof: Proof, step: float,
-            resolution: float, whole: bool) -> int | None:
+def _extend(checks: _Checks, tree: _Tree, target: Joints, step: float, resolution: float, whole: bool) -> int:
     """Grow ``tree`` from its nearest node toward ``target``: by at most ``step``, or (``whole``) as far as clear.
 
-    Returns the index of the last node added, or None when not even the first
+    Returns the index of the last node added, or -1 when not even the first
     motion is clear. With ``whole`` the target itself is added when all of the
     way to it is clear (it is then an accepted pose of the other tree).
     """
     near = tree.nearest(target)
     start = tree.q[near]
-    gap = float(np.linalg.norm((target - start) * tree.scale))
+    gap = tree.gap(start, target)
     if gap < 1e-9:
         return near
-    end = target if whole or gap <= step else start + (target - start) * (step / gap)
-    poses = segment_poses(arm, start, end, resolution)
-    reaches_target = whole or gap <= step
-    usable = clear_prefix(arm, poses, obstacles, proof, exempt_last=whole and reaches_target)
+    if whole or gap <= step:
+        end = target
+    else:
+        f = step / gap
+        end = (start[0] + (target[0] - start[0]) * f, start[1] + (target[1] - start[1]) * f,
+               start[2] + (target[2] - start[2]) * f)
+    poses = checks.segment(start, end, resolution)
+    usable = checks.clear_prefix(poses, whole)
+    while 2 <= usable < len(poses):  # a partial extension: ``densify`` will lay its own poses start→node, test those
+        node = poses[usable - 1]
+        again = checks.segment(start, node, resolution)
+        if checks.clear_prefix(again, False) == len(again):
+            break
+        usable -= 1
     if usable < 2:
-        return None
-    return tree.add(poses[usable - 1].copy(), near)  # one straight joint motion, proven pose by pose
+        return -1
+    return tree.add(poses[usable - 1], near)  # one straight joint motion, proven pose by pose
 
 
 def shortcut_joint_path(arm: Arm, path: np.ndarray, obstacles: np.ndarray, proof: Proof, rng: np.random.Generator,
-                        tries: int, resolution: float = 12.0) -> np.ndarray:
+                        tries: int, resolution: float = 12.0, budget: Budget | None = None) -> np.ndarray:
     """Shorten a joint path by proven-clear straight joint motions between its poses.
 
     First a greedy pass from the start (each pose joined to the farthest pose
     it reaches in one clear motion), then ``tries`` random pairs, as in
-    OMPL's path simplification.
+    OMPL's path simplification. A spent ``budget`` stops it where it is (the
+    path is then shortened less, never less safe).
     """
-    poses = [np.asarray(q, dtype=float) for q in path]
+    checks = _Checks(arm, obstacles, proof)
+    poses = [_joints(q) for q in np.asarray(path, dtype=float)]
     greedy = [poses[0]]
     i = 0
     while i < len(poses) - 1:
         for j in range(len(poses) - 1, i, -1):
-            if j == i + 1 or segment_clear(arm, poses[i], poses[j], obstacles, proof, resolution) is not None:
+            if j == i + 1 or ((budget is None or not budget.spent()) and checks.segment_clear(poses[i], poses[j],
+                                                                                                resolution)):
                 greedy.append(poses[j])
                 i = j
                 break
     poses = greedy
     for _ in range(tries):
-        if len(poses) < 3:
+        if len(poses) < 3 or (budget is not None and budget.spent()):
             break
-        i, j = sorted(int(k) for k in rng.choice(len(poses), size=2, replace=False))
+        pair = rng.choice(len(poses), size=2, replace=False)
+        i, j = sorted([int(pair[0]), int(pair[1])])
         if j - i < 2:
             continue
-        if segment_clear(arm, poses[i], poses[j], obstacles, proof, resolution) is not None:
+        if checks.segment_clear(poses[i], poses[j], resolution):
             poses = poses[: i + 1] + poses[j:]
     return np.array(poses)
 
 
 def densify(arm: Arm, path: np.ndarray, resolution: float) -> np.ndarray:
     """The joint path with poses inserted so that no body point moves more than ``resolution`` between two."""
-    out = [path[0]]
-    for q_a, q_b in zip(path[:-1], path[1:]):
-        out.extend(segment_poses(arm, q_a, q_b, resolution)[1:])
+    checks = _Checks(arm, np.zeros((0, 4)), Proof((0.0, 0.0, 0.0), 1.0, 1.0))
+    joints = [_joints(q) for q in np.asarray(path, dtype=float)]
+    out: list[Joints] = [joints[0]]
+    for a, b in zip(joints[:-1], joints[1:]):
+        out.extend(checks.segment(a, b, resolution)[1:])
     return np.array(out)
 
 
-def _with_q4(q: np.ndarray) -> np.ndarray:
-    q = np.asarray(q, dtype=float)
-    return np.concatenate([q, np.zeros(q.shape[:-1] + (1,))], axis=-1)
+def _joints(q) -> Joints:
+    return (float(q[0]), float(q[1]), float(q[2]))

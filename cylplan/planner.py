@@ -41,6 +41,7 @@ the steps jump into obstacles (errata item 13).
 
 from __future__ import annotations
 
+import math
 import time
 from typing import SupportsIndex
 
@@ -48,6 +49,7 @@ import numpy as np
 
 from . import collision, escapes, postpass, virtual_goal
 from .arm import Arm
+from .collision import Joints
 from .corrected_step import corrected_step
 from .errors import OutOfWorkspace, ParameterError, shown
 from .joints import exact_joint_solve
@@ -61,13 +63,22 @@ __all__ = ["plan", "field_at", "field_loop", "complete", "Plan", "PlannerParams"
            "PARAMETER_BOUNDS", "MAX_Q2_TRIES", "MAX_VG_ELEMENTS", "MAX_SEED", "MAX_PLAN_BYTES", "check_seed"]
 
 
-def plan(scene: object, arm: object = None, params: object = None, seed: SupportsIndex = 0) -> Plan:
+def plan(scene: object, arm: object = None, params: object = None, seed: SupportsIndex = 0,
+         cancel: object = None) -> Plan:
     """Plan a path for ``scene``: always terminates, with a ``Status``; the same seed gives the same path.
 
     Parameters outside their bounds (``PARAMETER_BOUNDS``, ``PlannerParams.check_for``)
     and seeds outside [0, 2**128 - 1] raise ``ParameterError``, as does an argument of
     the wrong kind (the arguments are typed ``object`` so that the compiled module's
     own type check does not answer with a bare TypeError first).
+
+    Every plan ends within ``params.time_budget`` seconds of the planning
+    thread's CPU time (plus at most a few steps): a plan that runs out ends
+    ``Status.TIME_LIMIT`` with the path found so far, every motion of it proven
+    clear. ``cancel``, anything with an ``is_set()`` method (a
+    ``threading.Event``), ends the plan ``Status.CANCELLED`` once it is set: a
+    live editor cancels the replan a new drag has made stale. The same seed
+    gives the same path, except where the budget or a cancel ends the run.
     """
     checked_seed = check_seed(seed)
     if not isinstance(scene, Scene):
@@ -80,13 +91,15 @@ def plan(scene: object, arm: object = None, params: object = None, seed: Support
     the_arm = arm if isinstance(arm, Arm) else scene.arm
     the_params = params if isinstance(params, PlannerParams) else PlannerParams()
     the_params.check_for(scene, the_arm)
-    return _plan(scene, the_arm, the_params, checked_seed, cull=True)
+    if cancel is not None and not callable(getattr(cancel, "is_set", None)):
+        raise ParameterError("cancel", shown(cancel), "must be None or have an is_set() method (a threading.Event)")
+    return _plan(scene, the_arm, the_params, checked_seed, cull=True, cancel=cancel)
 
 
-def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) -> Plan:
+def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool, cancel: object = None) -> Plan:
     """``plan``; with ``cull=False`` every test is computed, none ruled out by a distance bound."""
     started = time.perf_counter()
-    run = RunState(scene, arm, params, seed, cull)
+    run = RunState(scene, arm, params, seed, cull, cancel)
     status, message = field_loop(run)
     if not run.paper:
         status, message = complete(run, status, message)
@@ -98,7 +111,8 @@ def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool) 
     status, message, points, joints = _guard(arm, scene, params, status, message, points, joints)
     return Plan(status=status, points=points, joints=joints, virtual_goals=run.virtual_goals,
                 trace=run.trace, steps=run.steps, seconds=time.perf_counter() - started,
-                mode=params.mode, message=message, escapes=run.escapes, bridge_poses=run.bridge_poses)
+                mode=params.mode, message=message, escapes=run.escapes, bridge_poses=run.bridge_poses,
+                cpu_seconds=run.budget.used())
 
 
 def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None,
@@ -128,11 +142,17 @@ def field_loop(run: RunState) -> tuple[Status, str]:
     start = run.scene.start
     run.append(floats(start), floats(run.arm.ik(start)))
     run.targets = [(floats(run.scene.goal), "goal")]
+    if not run.paper and run.points[-1] != run.targets[-1][0]:
+        known = known_impossible(run)
+        if known is not None:
+            return known
     if not ensure_line_in_workspace(run):
         return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
     best, since_best = run.distance_to_target(), 0
     p = run.params
     while run.steps < run.max_steps:
+        if run.budget.spent():
+            return stopped(run, f"at step {run.steps}")
         target, kind = run.targets[-1]
         if run.points[-1] == target:  # already there (start == goal, or a waypoint hit exactly)
             outcome = "arrived"
@@ -180,13 +200,84 @@ def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:
             run.event(f"field ended {status.value}: joint-space bridge of {poses} poses to the goal")
             message = f"goal reached through a joint-space bridge after the field ended {status.value} ({message})"
             status = Status.REACHED
-        else:
-            message += postpass.goal_out_of_reach(run)
+        elif run.budget.reason:
+            return stopped(run, f"in the joint-space bridge, after the field ended {status.value} ({message})")
     if status is Status.REACHED and p.shortcut:
         made = postpass.shortcut(run)
         if made:
             run.event(f"shortcut pass: {made} straight line(s)")
+        if run.budget.reason:
+            run.event("shortcut pass cut short by the time budget")
     return status, message
+
+
+def stopped(run: RunState, where: str) -> tuple[Status, str]:
+    """The status and message of a run its budget ended: out of time, or cancelled by the caller."""
+    status = Status.CANCELLED if run.budget.reason == "cancelled" else Status.TIME_LIMIT
+    return status, run.budget.why(where)
+
+
+def known_impossible(run: RunState) -> tuple[Status, str] | None:
+    """What no search can get round, found before any (corrected mode): the arm at the start or the goal too close.
+
+    The motion proof demands ``sweep_margin`` at every pose of a motion, its
+    ends included, so where the arm at the goal lies nearer than that to an
+    obstacle no proven motion can end there (``GOAL_BLOCKED``); where the arm
+    at the start does, no proven motion can leave it, and only a pure q2 lift
+    (eq. 21) could: when no q2 height at the start keeps the margins either,
+    the start is boxed in (``START_BLOCKED``). "Nearer than sweep_margin" is
+    tested as a hit of the cylinder grown by sweep_margin/√2, which lies
+    wholly within that distance, so neither status is ever given to a scene
+    the search could have solved.
+    """
+    g, margin = run.geometry, run.sweep_margin
+    q_start = run.q[0]
+    goal = run.scene.goal
+    q_ik = g.ik_one(float(goal[0]), float(goal[1]), float(goal[2]))
+    q_goal = g.clip_one(q_ik[0], q_ik[1], q_ik[2])
+    near_goal = _nearer_than(run, q_goal, margin)
+    if near_goal >= 0:
+        return (Status.GOAL_BLOCKED,
+                f"the arm at the goal is within sweep_margin = {margin:g} mm of obstacle {near_goal}, so no proven "
+                f"motion can end there: move the goal away from it, or lower sweep_margin")
+    near_start = _nearer_than(run, q_start, margin)
+    if near_start >= 0 and not _some_lift_keeps_margins(run, q_start):
+        return (Status.START_BLOCKED,
+                f"the arm at the start is within sweep_margin = {margin:g} mm of obstacle {near_start} and no q2 "
+                f"height there keeps the margins, so no proven motion can leave it: move the start away from it, "
+                f"or lower the margins")
+    return None
+
+
+def _nearer_than(run: RunState, q: Joints, distance: float) -> int:
+    """The first obstacle the arm at q is certainly nearer than ``distance`` to, or -1."""
+    grown = distance * (1.0 - 1e-9) / math.sqrt(2.0)  # a hit of the box grown by this lies within ``distance``
+    body = collision.body_one(run.geometry, q[0], q[1], q[2])
+    for i, row in enumerate(run.rows):
+        if collision.body_hits_one(body, row, grown, grown, grown):
+            return i
+    return -1
+
+
+def _some_lift_keeps_margins(run: RunState, q: Joints) -> bool:
+    """Is there a q2 height, at q's q1 and q3, where the arm keeps the planner's margins (eq. 21's search)?"""
+    g = run.geometry
+    f, f_z, f_ee = run.margins
+    count = int(math.ceil((g.q2_high - g.q2_low) / run.q2_step))
+    for i in range(1, count + 1):
+        for delta in (i * run.q2_step, -i * run.q2_step):
+            q2 = q[1] + delta
+            if not g.q2_low <= q2 <= g.q2_high:
+                continue
+            body = collision.body_one(g, q[0], q2, q[2])
+            clear = True
+            for row in run.rows:
+                if collision.body_hits_one(body, row, f, f_z, f_ee):
+                    clear = False
+                    break
+            if clear:
+                return True
+    return False
 
 
 def ensure_line_in_workspace(run: RunState) -> bool:

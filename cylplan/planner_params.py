@@ -26,7 +26,7 @@ PARAMETER_BOUNDS: Final = {
     "q2_step": (0.05, 1000.0), "cone_half_angle": (0.0, math.pi), "max_steps": (1, 100_000),
     "stall_window": (1, 100_000), "max_escapes": (0, 1000), "sweep_spacing": (0.1, 100.0),
     "sweep_margin": (0.0, 1000.0), "vg_t_step": (1e-4, 1.0), "vg_random_tries": (1, 1000),
-    "paper_q2_tries": (1, 1000), "bridge_iterations": (0, 100_000),
+    "paper_q2_tries": (1, 1000), "bridge_iterations": (0, 100_000), "time_budget": (0.001, 3600.0),
 }
 #: Largest number of q2 heights the lift search may try (q2's range / q2_step).
 MAX_Q2_TRIES: Final = 2000
@@ -71,6 +71,7 @@ class PlannerParams:
     paper_q2_tries: int = 100      #: m of eq. (21) in paper mode
     bridge_iterations: int = 10000  #: RRT-Connect iterations of the joint-space bridge where the field fails (0: none)
     shortcut: bool = True          #: shorten the finished path by proven-clear straight lines (corrected mode)
+    time_budget: float = 0.5       #: s of the planning thread's CPU time before TIME_LIMIT (the path so far)
 
     def __post_init__(self):
         if not isinstance(self.mode, str) or self.mode not in ("corrected", "paper"):

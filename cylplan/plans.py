@@ -30,6 +30,10 @@ class Status(str, Enum):
     ARM_BLOCKED = "arm_blocked"          # no q2 lift or drop clears the arm, and no escape worked
     NO_VIRTUAL_GOAL = "no_virtual_goal"  # the line leaves W and no proper virtual goal exists
     STEP_LIMIT = "step_limit"            # max_steps taken without reaching the goal
+    TIME_LIMIT = "time_limit"            # time_budget spent: the path so far, proven clear
+    CANCELLED = "cancelled"              # the caller cancelled the run (plan's ``cancel``): the path so far
+    START_BLOCKED = "start_blocked"      # the arm at the start is within sweep_margin of an obstacle: no motion can leave
+    GOAL_BLOCKED = "goal_blocked"        # the arm at the goal is within sweep_margin of an obstacle: no motion can end there
     COLLIDED = "collided"                # paper mode only: its path runs through an obstacle
     LEFT_WORKSPACE = "left_workspace"    # paper mode only: its printed pipeline stepped outside the joint limits
 
@@ -99,6 +103,7 @@ class Plan:
     message: str = ""
     escapes: int = 0
     bridge_poses: int = 0  #: poses the joint-space bridge added after the field ended (0: no bridge)
+    cpu_seconds: float = 0.0  #: CPU time of the planning thread (what ``time_budget`` counts)
 
     @property
     def reached(self) -> bool:

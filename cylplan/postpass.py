@@ -29,28 +29,12 @@ BRIDGE_SHORTCUT_TRIES: Final = 60
 BRIDGE_RESOLUTION: Final = (2.0, 50.0)
 
 
-def goal_out_of_reach(run: RunState) -> str:
-    """Why no proven motion can end at the goal, when that is why ("" otherwise).
-
-    The scene admits a goal that merely clears the obstacles; the motion
-    proof demands ``sweep_margin`` at every pose of a motion, its last included.
-    """
-    g, margin = run.geometry, run.sweep_margin
-    goal = run.scene.goal
-    q = g.ik_one(float(goal[0]), float(goal[1]), float(goal[2]))
-    body = collision.body_one(g, q[0], q[1], q[2])
-    for i, row in enumerate(run.rows):
-        if collision.body_hits_one(body, row, margin, margin, margin):
-            return (f"; the arm at the goal is within sweep_margin = {margin:g} mm of obstacle {i}, "
-                    f"so no proven motion can end there: move the goal away from it")
-    return ""
-
-
 def bridge_to_goal(run: RunState) -> int:
     """Join the field's path to the goal by RRT-Connect in joint space; the poses added (0: none found).
 
     The bridge may leave from any pose the field visited (its whole path
     seeds RRT-Connect's start tree); the field's path is kept up to there.
+    A spent time budget ends the search with no bridge (``run.budget.reason`` says so).
     """
     goal = run.scene.goal
     q_goal = run.arm.ik(goal)
@@ -59,7 +43,7 @@ def bridge_to_goal(run: RunState) -> int:
     # Poses one field step apart, within bounds that keep the bridge's cost and size sane at any alpha_far.
     resolution = min(max(run.alpha_far, BRIDGE_RESOLUTION[0]), BRIDGE_RESOLUTION[1])
     path = bridge.rrt_connect(run.arm, run.obstacles, chain, q_goal, proof, run.rng,
-                              run.params.bridge_iterations, resolution=resolution)
+                              run.params.bridge_iterations, resolution=resolution, budget=run.budget)
     if path is None:
         return 0
     kept = 1
@@ -67,7 +51,7 @@ def bridge_to_goal(run: RunState) -> int:
         kept += 1
     run.points, run.q = run.points[:kept], run.q[:kept]
     path = bridge.shortcut_joint_path(run.arm, path[kept - 1:], run.obstacles, proof, run.rng,
-                                      BRIDGE_SHORTCUT_TRIES, resolution=resolution)
+                                      BRIDGE_SHORTCUT_TRIES, resolution=resolution, budget=run.budget)
     dense = bridge.densify(run.arm, path, resolution)
     g = run.geometry
     for row in dense[1:].tolist():
@@ -96,7 +80,7 @@ def shortcut(run: RunState) -> int:
     while a < len(corners) - 1:
         line: tuple[list[Vec3], list[Joints]] | None = None
         b = len(corners) - 1
-        while b > a + 1 and tries < MAX_SHORTCUT_TRIES:
+        while b > a + 1 and tries < MAX_SHORTCUT_TRIES and not run.budget.spent():
             tries += 1
             line = proven_line(run, corners[a], corners[b])
             if line is not None:

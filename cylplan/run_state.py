@@ -15,6 +15,7 @@ import numpy as np
 
 from . import collision
 from .arm import Arm, ArmGeometry
+from .budget import Budget
 from .collision import Joints, Row, Vec3, distance3
 from .planner_params import PlannerParams
 from .plans import Trace
@@ -33,7 +34,8 @@ class RunState:
     take (``cull=False`` computes everything, and a test compares the two).
     """
 
-    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool = True):
+    def __init__(self, scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool = True,
+                 cancel: object = None):
         self.scene, self.arm, self.params, self.seed = scene, arm, params, seed
         self.geometry: ArmGeometry = arm.geometry
         self._rng: np.random.Generator | None = None
@@ -72,6 +74,7 @@ class RunState:
         self.body_bounds = Bounds(len(self.rows), cull)
         self.ee_odometer: float = 0.0    # how far P_h may have moved since the start, along every pose visited
         self.body_odometer: float = 0.0  # how far any body point may have moved, every pose evaluated counted
+        self.budget = Budget(params.time_budget, cancel)  # last: the clock starts when the run is ready
 
     @property
     def rng(self) -> np.random.Generator:

@@ -40,7 +40,8 @@ CHUNK_ELEMENTS = 2**18
 #: Default largest number of configurations a plan may need checked.
 MAX_SAMPLES = 20_000_000
 
-_MOVING_STATUSES = ("local_minimum", "arm_blocked", "no_virtual_goal", "step_limit")
+_MOVING_STATUSES = ("local_minimum", "arm_blocked", "no_virtual_goal", "step_limit", "time_limit", "cancelled",
+                    "start_blocked", "goal_blocked")
 
 
 @dataclass(frozen=True)

@@ -305,11 +305,94 @@ def test_shortcut_must_be_a_bool():
         PlannerParams(bridge_iterations=2.5)
 
 
-def test_a_goal_too_close_for_any_proven_motion_says_so():
+def test_a_goal_too_close_for_any_proven_motion_is_reported_at_once():
     # Valid for the scene (clear of the obstacle), but within sweep_margin of it: no motion can be proven to end there.
     scene = cylplan.Scene.example("trap-near-core")
     far = scene.replace(goal=(-271.84785909387233, -382.5496880699899, 474.0))
-    result = cylplan.plan(far, params=PlannerParams(bridge_iterations=200))
-    assert result.status is not Status.REACHED
+    result = cylplan.plan(far)
+    assert result.status is Status.GOAL_BLOCKED and result.steps == 0 and len(result.points) == 1
     assert "within sweep_margin = 1.5 mm of obstacle" in result.message and "move the goal" in result.message
+    assert cylplan.verify(result, far).status_agrees
     assert "sweep_margin" not in cylplan.plan(scene).message
+
+
+def test_margins_no_pose_can_keep_are_reported_at_once_not_searched():
+    # The issue's cases: every margin at 1000 mm, or sweep_margin alone (the goal lies within it).
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    for params in (PlannerParams(sweep_margin=1000.0),
+                   PlannerParams(ee_margin=1000.0, arm_margin=1000.0, arm_margin_z=1000.0, sweep_margin=1000.0)):
+        result = cylplan.plan(scene, params=params)
+        assert result.status is Status.GOAL_BLOCKED and result.steps == 0, result.message
+
+
+def boxed_in_start():
+    """A post taller than the arm rises, 0.5 mm beside the arm at the start: no q2 height keeps the 10 mm margin."""
+    arm = cylplan.Arm()
+    q = np.array([1.0, 200.0, 300.0, 0.0])
+    carriage, hand, _ = (p[:2] for p in arm.body(q))  # P_o2 and P_rh seen from above: the horizontal arm
+    mid = (carriage + hand) / 2
+    across = np.array([-(hand[1] - carriage[1]), hand[0] - carriage[0]])
+    across /= np.linalg.norm(across)
+    x, y = mid + across * (20.0 + 0.5)
+    return cylplan.Scene(obstacles=[cylplan.Cylinder(float(x), float(y), 20.0, 2000.0)], start=arm.fk(q),
+                         goal=arm.fk([2.5, 200.0, 300.0]))
+
+
+def test_a_start_boxed_in_by_its_margins_is_reported_at_once():
+    scene = boxed_in_start()
+    result = cylplan.plan(scene)
+    assert result.status is Status.START_BLOCKED and result.steps == 0 and len(result.points) == 1, result.message
+    assert "the arm at the start is within sweep_margin" in result.message
+    # With margins a q2 lift can keep (none), the same start is searched, not refused.
+    relaxed = cylplan.plan(scene, params=PlannerParams(arm_margin=0.0, arm_margin_z=0.0, ee_margin=0.0))
+    assert relaxed.status is not Status.START_BLOCKED
+
+
+def test_a_start_a_lift_can_leave_is_searched_not_refused():
+    # The arm 0.5 mm over a short post's top: within sweep_margin, but a q2 lift clears it, so the field may go.
+    arm = cylplan.Arm()
+    q = np.array([1.0, 200.0, 300.0, 0.0])
+    p_h = arm.body(q)[2]  # the gripper's tip, the body's lowest point
+    post = cylplan.Cylinder(float(p_h[0]), float(p_h[1]), 15.0, float(p_h[2]) - 0.5)
+    scene = cylplan.Scene(obstacles=[post], start=arm.fk(q), goal=arm.fk([2.5, 200.0, 300.0]))
+    result = cylplan.plan(scene)
+    assert result.status is not Status.START_BLOCKED and result.steps > 0, result.message
+    assert cylplan.verify(result, scene).safe
+
+
+def test_a_spent_time_budget_ends_the_plan_with_the_proven_path_so_far():
+    scene = cylplan.Scene.example("trap-near-core")
+    params = PlannerParams(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000,
+                           time_budget=0.001)
+    result = cylplan.plan(scene, params=params)
+    assert result.status is Status.TIME_LIMIT and 0 < result.steps < 100_000, result.message
+    assert "time budget (0.001 s of CPU) ran out at step" in result.message
+    report = cylplan.verify(result, scene)
+    assert report.safe and report.status_agrees and report.starts_at_start
+
+
+def test_a_bridge_out_of_time_says_so_and_keeps_the_field_path():
+    scene = cylplan.Scene.example("paper-six-obstacles").replace(
+        obstacles=[cylplan.Cylinder(x, y, 25, 900) for x, y in [(150, 0), (0, 150), (-150, 0), (0, -150)]])
+    result = cylplan.plan(scene, params=PlannerParams(bridge_iterations=100_000, time_budget=0.05))
+    assert result.status is Status.TIME_LIMIT and "in the joint-space bridge" in result.message, result.message
+    assert result.bridge_poses == 0 and cylplan.verify(result, scene).safe
+
+
+def test_a_cancelled_plan_ends_cancelled_and_safe():
+    import threading
+    cancel = threading.Event()
+    cancel.set()
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    result = cylplan.plan(scene, cancel=cancel)
+    assert result.status is Status.CANCELLED and result.steps < 8 and "cancelled by the caller" in result.message
+    assert cylplan.verify(result, scene).safe
+    with pytest.raises(cylplan.ParameterError, match="cancel"):
+        cylplan.plan(scene, cancel=True)
+
+
+def test_the_time_budget_is_bounded_like_every_parameter():
+    for bad in (0.0, -1.0, float("inf"), 1e9, "0.5"):
+        with pytest.raises(cylplan.ParameterError, match="time_budget"):
+            PlannerParams(time_budget=bad)
+    assert cylplan.plan(cylplan.Scene.example("paper-six-obstacles")).cpu_seconds > 0

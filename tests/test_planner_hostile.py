@@ -167,7 +167,7 @@ P = cylplan.PlannerParams
 six = cylplan.Scene.example("paper-six-obstacles")
 trap = cylplan.Scene.example("trap-near-core")
 cases = [(six, P(alpha_near=0.05, alpha_far=0.05, max_steps=100_000)),
-         (trap, P(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000)),
+         (trap, P(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000, time_budget=3600.0)),
          (six, P(ee_margin=1000.0, arm_margin=1000.0, arm_margin_z=1000.0, rho=10_000.0, k_rep=1e6)),
          (trap, P(sweep_spacing=0.1, sweep_margin=0.06, max_escapes=1000)),
          (six, P(mode="paper", alpha_near=0.05, alpha_far=0.05, max_steps=100_000, paper_q2_tries=1000))]
@@ -186,4 +186,4 @@ def test_the_extremes_end_in_a_child_process_without_an_abort():
     assert report["compiled"] == cylplan.COMPILED
     for status, steps, rows in report["runs"]:
         assert status in {s.value for s in Status} and steps <= 100_000 and rows <= 100_000
-    assert report["runs"][1][0] == "step_limit"
+    assert report["runs"][1][0] == "step_limit"  # with the time to take all 100 000 steps

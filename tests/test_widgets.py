@@ -345,12 +345,49 @@ def test_step_explorer_moves_its_arrows_instead_of_replacing_them(six):
     assert all(f"/cylplan/vectors/repel_{i}/head" in after for i, _ in record.repels)
 
 
-def test_scene_editor_gives_the_bridge_a_small_budget_unless_told_otherwise():
-    from cylplan.widgets.explorers import EDITOR_BRIDGE_ITERATIONS
+def test_scene_editor_gives_each_replan_a_small_time_budget_unless_told_otherwise():
+    from cylplan.widgets.explorers import EDITOR_TIME_BUDGET
     scene = cylplan.Scene.example("paper-six-obstacles")
     editor = W.SceneEditor(scene, background=False)
-    assert editor.params.bridge_iterations == EDITOR_BRIDGE_ITERATIONS < cylplan.PlannerParams().bridge_iterations
-    assert W.SceneEditor(scene, params=cylplan.PlannerParams(), background=False).params.bridge_iterations == 10000
+    assert editor.params.time_budget == EDITOR_TIME_BUDGET < cylplan.PlannerParams().time_budget
+    assert W.SceneEditor(scene, params=cylplan.PlannerParams(), background=False).params.time_budget == 0.5
+
+
+def four_posts(scene):
+    """Posts taller than the arm rises all round the base: the goal cannot be reached, the bridge searches in vain."""
+    return scene.replace(obstacles=[cylplan.Cylinder(x, y, 25, 900) for x, y in [(150, 0), (0, 150), (-150, 0),
+                                                                                  (0, -150)]])
+
+
+def test_a_replan_with_no_way_says_no_path_within_the_budget_and_shows_the_path_so_far():
+    scene = four_posts(cylplan.Scene.example("paper-six-obstacles"))
+    editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=0.01), background=False)
+    assert editor.result.status is cylplan.Status.TIME_LIMIT, editor.result.message
+    assert "no path within 0.01 s" in editor.readout.value and len(editor.result.points) > 1
+    assert cylplan.verify(editor.result, editor.scene).safe
+
+
+def test_a_new_drag_cancels_the_stale_replan_and_the_last_position_wins():
+    scene = four_posts(cylplan.Scene.example("paper-six-obstacles"))
+    editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=600.0), background=True)
+    started = threading.Event()
+    real_plan = editor._plan
+
+    def plan_slowly(s):
+        started.set()
+        return real_plan(s)
+
+    assert editor.settle(600)  # the first, unsolvable, plan at 10 000 bridge iterations: it ends by itself
+    editor._plan = plan_slowly
+    editor.params = editor.params.replace(bridge_iterations=100_000)
+    editor.goal["y"].value = editor.goal["y"].value + 5.0  # a replan that would search for a long while
+    assert started.wait(30)
+    editor.params = editor.params.replace(bridge_iterations=100)  # the positions that follow plan quickly
+    editor.goal["y"].value = editor.goal["y"].value + 5.0  # the user moves on: that replan is stale
+    editor.goal["y"].value = editor.goal["y"].value + 5.0
+    assert editor.settle(600)
+    assert editor.cancelled >= 1 and editor.scene.goal[1] == pytest.approx(editor.goal["y"].value)
+    assert editor.result.status is not cylplan.Status.CANCELLED and "searching" not in editor.readout.value
 
 
 def test_a_replan_that_raises_leaves_the_editor_working():

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import CylplanError
 from ..obstacles import Cylinder
-from ..planner import PlannerParams, field_at, plan
+from ..planner import PlannerParams, Status, field_at, plan
 from ..units import to_degrees, to_radians
 from ..viz import meshcat_scene as ms
 from ..viz.widget import Viewer
@@ -236,7 +236,8 @@ class StepExplorer(widgets.VBox):
 
 
 #: RRT-Connect iterations the SceneEditor's replans give the bridge (a dead end then answers within ~0.3 s).
-EDITOR_BRIDGE_ITERATIONS = 2000
+#: s of CPU time a replan of ``SceneEditor`` may take before it answers "no path within" it.
+EDITOR_TIME_BUDGET = 0.2
 
 
 class SceneEditor(widgets.VBox):
@@ -248,15 +249,19 @@ class SceneEditor(widgets.VBox):
     stale plans and the last position always wins. In a kernel the replans run
     on a worker thread (``background=True``); ``settle()`` waits for them.
 
-    By default the planner's bridge gets ``EDITOR_BRIDGE_ITERATIONS`` instead
-    of its 10 000 iterations, so that a drag through a spot with no way in
-    answers in a fraction of a second; ``params=PlannerParams()`` gives it all.
+    A newer request cancels the replan running (``plan``'s ``cancel``), so
+    the editor never works on a position the user has left. By default each
+    replan gets ``EDITOR_TIME_BUDGET`` (0.2 s of CPU) instead of the library's
+    0.5 s, so that a drag through a spot with no way in answers at once: the
+    readout says "searching…" while a replan runs, then the result, or "no path
+    within 0.2 s" with the path found so far. ``params=PlannerParams()`` gives
+    the library's budget.
     """
 
     def __init__(self, scene, params: PlannerParams | None = None, seed: int = 0, height: int = 460,
                  background: bool | None = None):
         self.base = scene
-        self.params = params or PlannerParams(bridge_iterations=EDITOR_BRIDGE_ITERATIONS)
+        self.params = params or PlannerParams(time_budget=EDITOR_TIME_BUDGET)
         self.seed = seed
         self.background = _in_kernel() if background is None else background
         self.obstacles = [Cylinder(c.x, c.y, c.radius, c.height, c.name) for c in scene.obstacles]
@@ -277,6 +282,8 @@ class SceneEditor(widgets.VBox):
         self._pending = None
         self._busy = False
         self._lock = threading.Lock()
+        self._cancel = threading.Event()  # set by a newer request: the replan running is stale
+        self.cancelled = 0
         self._idle = threading.Event()
         self._idle.set()
         self.which.observe(self._pick, "value")
@@ -311,6 +318,7 @@ class SceneEditor(widgets.VBox):
         with self._lock:
             self._pending = self._inputs()
             if self._busy:
+                self._cancel.set()
                 return
             self._busy = True
             self._idle.clear()
@@ -323,6 +331,7 @@ class SceneEditor(widgets.VBox):
         while True:
             with self._lock:
                 job, self._pending = self._pending, None
+                self._cancel.clear()
                 if job is None:
                     self._busy = False
                     self._idle.set()
@@ -337,7 +346,7 @@ class SceneEditor(widgets.VBox):
         return self._idle.wait(timeout)
 
     def _plan(self, scene):
-        return plan(scene, params=self.params, seed=self.seed)
+        return plan(scene, params=self.params, seed=self.seed, cancel=self._cancel)
 
     def _replan(self, job) -> None:
         obstacles, goal = job
@@ -346,14 +355,25 @@ class SceneEditor(widgets.VBox):
         except CylplanError as error:
             self.readout.value = f"<b>not a valid scene:</b> {html.escape(describe(error))}"
             return
+        shown = self.readout.value
+        self.readout.value = "<b>searching…</b>" + shown[shown.index("<table"):] if "<table" in shown else "<b>searching…</b>"
         result = self._plan(scene)
+        if result.status is Status.CANCELLED:  # a newer position is waiting: it is planned next
+            self.cancelled += 1
+            return
         self.replans += 1
         self.scene, self.result = scene, result
         self.viewer.update_plan(scene, result)
         r = result
-        self.readout.value = table([("status", r.status.value), ("steps", r.steps), ("points", len(r.points)),
-                                    ("virtual goals", len(r.virtual_goals)), ("escapes", r.escapes),
-                                    ("path length", f"{r.length:.1f} mm"), ("message", r.message)])
+        if r.status is Status.TIME_LIMIT:
+            headline = (f"<b>no path within {self.params.time_budget:g} s</b> (of CPU): the path found so far is "
+                        f"shown; move on, or plan this scene with a larger <code>time_budget</code>")
+        else:
+            headline = f"<b>{html.escape(r.status.value.replace('_', ' '))}</b>"
+        self.readout.value = headline + table([("status", r.status.value), ("steps", r.steps),
+                                               ("points", len(r.points)), ("virtual goals", len(r.virtual_goals)),
+                                               ("escapes", r.escapes), ("path length", f"{r.length:.1f} mm"),
+                                               ("message", r.message)])
 
 
 def _in_kernel() -> bool:
