@@ -69,13 +69,27 @@ class _Checks:
         self.sweep_margin: float = float(proof.sweep_margin)
         self.sweep_spacing: float = float(proof.sweep_spacing)
         self.sweep_reach: float = collision.hit_reach(self.sweep_margin, self.sweep_margin, self.sweep_margin)
+        self.reach: float = max(collision.hit_reach(self.f, self.f_z, self.f_ee), self.sweep_reach)
 
-    def keeps_margins(self, q: Joints) -> bool:
+    def keeps_margins(self, q: Joints, rows: list[Row]) -> bool:
         body = collision.body_one(self.g, q[0], q[1], q[2])
-        for row in self.rows:
+        for row in rows:
             if collision.body_hits_one(body, row, self.f, self.f_z, self.f_ee):
                 return False
         return True
+
+    def near(self, poses: list[Joints]) -> list[Row]:
+        """The obstacles a test along ``poses`` (one straight joint motion) could meet; the others are too far.
+
+        No body point moves farther than ``max_body_motion`` of the whole
+        motion from where it is at the first pose, so an obstacle farther than
+        that plus the larger test's reach (``hit_reach``) from the first pose
+        can meet neither a pose's margins nor a motion's sweep.
+        """
+        first = poses[0]
+        span = collision.max_body_motion_one(self.g, first, poses[-1]) + self.reach
+        body = collision.body_one(self.g, first[0], first[1], first[2])
+        return [row for row in self.rows if collision.body_gap_one(body, row) <= span]
 
     def segment(self, a: Joints, b: Joints, step: float) -> list[Joints]:
         """Poses along the joint-space line a→b, no body point moving more than ``step`` between two; b exactly."""
@@ -94,19 +108,20 @@ class _Checks:
         among them but the first (and the last, when ``exempt_last`` says it is
         an accepted pose too) keeps the margins.
         """
+        rows = self.near(poses)
         usable = len(poses)
         for k in range(1, len(poses)):
             if k == len(poses) - 1 and exempt_last:
                 break
-            if not self.keeps_margins(poses[k]):
+            if not self.keeps_margins(poses[k], rows):
                 usable = k
                 break
         if usable < 2:
             return 1
         prefix = poses[:usable]
         margin = self.sweep_margin
-        for k in collision.suspect_motions(self.g, prefix, self.rows, self.sweep_reach):
-            if collision.motion_meets(self.g, prefix[k], prefix[k + 1], self.rows, margin, self.sweep_spacing):
+        for k in collision.suspect_motions(self.g, prefix, rows, self.sweep_reach):
+            if collision.motion_meets(self.g, prefix[k], prefix[k + 1], rows, margin, self.sweep_spacing):
                 return k + 1
         return usable
 

@@ -15,10 +15,15 @@ import time
 
 #: Calls to ``Budget.spent`` between two readings of the clock.
 CLOCK_STRIDE = 8
+#: The share of the budget the search may spend: the rest is kept for what follows it (the joint solve, the
+#: last guard over the path), so that the whole plan ends within its budget.
+SEARCH_SHARE = 0.9
 
 
 class Budget:
     """When a run must stop: ``seconds`` of the thread's CPU time from now, or as soon as ``cancel`` is set.
+
+    The search stops at ``SEARCH_SHARE`` of ``seconds``, leaving the rest to finish the plan.
 
     ``cancel`` is anything with an ``is_set()`` method (a ``threading.Event``),
     or None. ``reason`` is "" while the run may go on, then "time" or "cancelled".
@@ -27,7 +32,7 @@ class Budget:
     def __init__(self, seconds: float, cancel: object = None):
         self.seconds: float = seconds
         self.started: float = time.thread_time()
-        self.until: float = self.started + seconds if math.isfinite(seconds) else math.inf
+        self.until: float = self.started + SEARCH_SHARE * seconds if math.isfinite(seconds) else math.inf
         self.cancel: object = cancel
         self.calls: int = 0
         self.reason: str = ""

@@ -15,7 +15,7 @@ from cylplan.__main__ import main
 from cylplan.bench import atlas, planners, report, runner, scenes
 
 TINY = scenes.SetSizes(easy=1, hard=2, dense=1, thin_posts=0, arm_long_way=1, arm_compact=0, low_goals=1,
-                       examples=False)
+                       adversarial=4, examples=False)
 FIELD_PLANNERS = ("paper", "field-no-escape", "corrected", "khatib")
 
 
@@ -29,7 +29,8 @@ def test_every_planner_and_set_has_a_row_with_exactly_the_issues_keys(tiny_run, 
     data = json.loads((tmp_path / "report.json").read_text())
     assert set(data) == {"machine", "results"}
     assert {(r["planner"], r["set"]) for r in data["results"]} == {
-        (p, s) for p in planners.PLANNERS for s in ("easy", "hard", "dense", "arm-long-way", "low-goals")}
+        (p, s) for p in planners.PLANNERS for s in ("easy", "hard", "dense", "arm-long-way", "low-goals", "adversarial")
+        if not (s == "adversarial" and p in planners.RRT_PLANNERS)}
     for row in data["results"]:
         assert set(row) == set(report.RESULT_KEYS)
         assert sum(row["outcomes"].values()) == row["scenes"]
@@ -90,7 +91,7 @@ def test_without_ompl_rrt_connect_is_reported_not_installed(tmp_path):
         import json
         from cylplan.bench import report, runner, scenes
         sizes = scenes.SetSizes(easy=1, hard=1, dense=0, thin_posts=0, arm_long_way=0, arm_compact=0,
-                                low_goals=0, examples=False)
+                                low_goals=0, adversarial=0, examples=False)
         run = runner.run(runner.RunParams(sizes=sizes, workers=1, progress=False,
                                           planners=("corrected", "rrt-connect-strict")))
         report.write(run, {str(tmp_path / 'out')!r})
@@ -109,7 +110,7 @@ def test_without_ompl_rrt_connect_is_reported_not_installed(tmp_path):
 def test_a_dask_cluster_runs_the_sweep():
     distributed = pytest.importorskip("distributed")
     sets = scenes.scene_sets(scenes.SetSizes(easy=1, hard=1, dense=0, thin_posts=0, arm_long_way=0,
-                                             arm_compact=0, low_goals=0, examples=False))
+                                             arm_compact=0, low_goals=0, adversarial=0, examples=False))
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
                                   processes=True) as cluster, distributed.Client(cluster) as client:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")  # loopback only
@@ -155,3 +156,13 @@ def test_the_same_seed_gives_the_same_outcome():
     first, second = runner.run_job(job, planners.Settings()), runner.run_job(job, planners.Settings())
     assert (first.status, first.length_ratio, first.min_clearance) == (second.status, second.length_ratio,
                                                                         second.min_clearance)
+
+
+def test_the_run_reports_the_cpu_tail_and_judges_the_adversarial_set(tiny_run):
+    rows = [r for r in tiny_run.results if r["planner"] == "corrected"]
+    assert all(r["cpu_median_ms"] <= r["cpu_p99_ms"] <= r["cpu_max_ms"] for r in rows)
+    assert tiny_run.checks["adversarial"] == {"scenes": 4, "wrong_status": [], "unsafe": []}
+    named = {t["target"] for t in tiny_run.checks["targets"]}
+    assert {"adversarial set: every plan ends with its kind's status, safe",
+            "corrected: CPU time p99 ≤ 50 ms on every set (adversarial aside)"} <= named
+    assert "CPU median / p99 / max ms" in report.results_table(tiny_run.results)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+import cylplan
 from cylplan import ParameterError
 from cylplan.bench import scenes
 
@@ -56,3 +57,13 @@ def test_tuning_seeds_are_disjoint_from_every_benchmark_set():
     names = {s.name for s in scenes.tuning_scenes(4)}
     assert all(str(scenes.TUNING_SEED_BASE) in n or str(scenes.TUNING_SEED_BASE + k) in n
                for k, n in enumerate(sorted(names)))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_every_adversarial_scene_ends_with_its_kinds_status_and_a_safe_path(seed):
+    scene = scenes.adversarial_scene(seed)
+    kind = scene.name[len("adversarial-"):].rsplit("-", 1)[0]
+    assert kind == list(scenes.ADVERSARIAL_KINDS)[seed % 4]
+    result = cylplan.plan(scene, seed=seed)
+    assert result.status.value in scenes.ADVERSARIAL_KINDS[kind], (scene.name, result.message)
+    assert cylplan.verify(result, scene).safe

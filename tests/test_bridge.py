@@ -100,3 +100,36 @@ def test_densify_bounds_every_body_motion():
 def test_joint_scale_turns_q1_into_millimetres_at_the_outer_reach():
     arm = cylplan.Arm()
     assert bridge.joint_scale(arm)[0] == pytest.approx(math.hypot(arm.a2, arm.d4 + arm.q3_limits[1]))
+
+
+def brute_force_prefix(arm, rows, poses, exempt_last):
+    """``_Checks.clear_prefix`` over every obstacle and every motion, no bound used."""
+    usable = len(poses)
+    for k in range(1, len(poses)):
+        if k == len(poses) - 1 and exempt_last:
+            break
+        body = collision.body_one(arm.geometry, *poses[k])
+        if any(collision.body_hits_one(body, row, *PROOF.margins) for row in rows):
+            usable = k
+            break
+    if usable < 2:
+        return 1
+    for k in range(usable - 1):
+        if collision.motion_meets(arm.geometry, poses[k], poses[k + 1], rows, PROOF.sweep_margin, PROOF.sweep_spacing):
+            return k + 1
+    return usable
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000))
+def test_the_bridge_tests_only_the_obstacles_in_reach_and_decides_as_if_it_tested_all(seed):
+    scene = cylplan.random_scene(seed, hard=True)
+    arm, rng = scene.arm, np.random.default_rng(seed)
+    checks = bridge._Checks(arm, scene.obstacle_array, PROOF)
+    rows = [tuple(float(v) for v in r) for r in scene.obstacle_array]
+    low, high = arm.limits[:3, 0], arm.limits[:3, 1]
+    for _ in range(20):
+        a, b = (tuple(float(v) for v in rng.uniform(low, high)) for _ in range(2))
+        poses = checks.segment(a, b, 12.0)
+        for exempt in (False, True):
+            assert checks.clear_prefix(poses, exempt) == brute_force_prefix(arm, rows, poses, exempt)

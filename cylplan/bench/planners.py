@@ -35,6 +35,7 @@ class Attempt:
     joints: np.ndarray
     seconds: float
     message: str = ""
+    cpu_seconds: float = 0.0  #: process CPU time of the call (what a busy machine does not distort)
 
 
 @dataclass(frozen=True)
@@ -59,15 +60,19 @@ def attempt(name: str, scene: Scene, settings: Settings, seed: int) -> Attempt:
     if name in ("paper", "field-no-escape", "corrected"):
         params = {"paper": PlannerParams(mode="paper"), "field-no-escape": PlannerParams(escape=False),
                   "corrected": PlannerParams()}[name]
-        begin = time.perf_counter()
+        begin, cpu = time.perf_counter(), time.process_time()
         result = plan(scene, params=params, seed=seed)
         seconds = time.perf_counter() - begin
-        return Attempt(result.status.value, result.points, result.joints, seconds, result.message)
+        return Attempt(result.status.value, result.points, result.joints, seconds, result.message,
+                       time.process_time() - cpu)
+    cpu = time.process_time()
     if name == "khatib":
         result = khatib.plan_khatib(scene, settings.khatib)
-        return Attempt(result.status.value, result.points, result.joints, result.seconds, result.message)
+        return Attempt(result.status.value, result.points, result.joints, result.seconds, result.message,
+                       time.process_time() - cpu)
     if not rrt_connect.available():
         return Attempt(NOT_INSTALLED, np.zeros((0, 3)), np.zeros((0, 4)), 0.0, rrt_connect.INSTALL_HINT)
     params = settings.rrt_default if name == "rrt-connect-default" else settings.rrt_strict
     result = rrt_connect.plan_rrt_connect(scene, params, seed)
-    return Attempt(result.status, result.points, result.joints, result.seconds, result.message)
+    return Attempt(result.status, result.points, result.joints, result.seconds, result.message,
+                   time.process_time() - cpu)

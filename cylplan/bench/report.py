@@ -21,7 +21,8 @@ from . import planners as planner_set
 from .rrt_connect import INSTALL_HINT
 
 RESULT_KEYS = ("planner", "set", "scenes", "reached", "verify_failures", "outcomes", "time_median_ms",
-               "time_p95_ms", "length_ratio_median", "length_ratio_p95", "min_clearance_mm")
+               "time_p95_ms", "cpu_median_ms", "cpu_p99_ms", "cpu_max_ms", "length_ratio_median", "length_ratio_p95",
+               "min_clearance_mm")
 COLOURS = {"paper": "#9467bd", "field-no-escape": "#ff7f0e", "corrected": "#2ca02c", "khatib": "#8c564b",
            "rrt-connect-default": "#7f7f7f", "rrt-connect-strict": "#1f77b4"}
 
@@ -94,16 +95,17 @@ def _installed(row: dict) -> bool:
 def results_table(results: list[dict]) -> str:
     """One markdown row per planner and set."""
     lines = ["| set | planner | scenes | reached | verify failures | time median / p95 ms "
-             "| length ratio median / p95 | min clearance mm | outcomes |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---|"]
+             "| CPU median / p99 / max ms | length ratio median / p95 | min clearance mm | outcomes |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in results:
         if not _installed(r):
-            lines.append(f"| {r['set']} | {r['planner']} | {r['scenes']} | not installed | | | | | |")
+            lines.append(f"| {r['set']} | {r['planner']} | {r['scenes']} | not installed | | | | | | |")
             continue
+        cpu = " / ".join(_cell(r.get(k)) for k in ("cpu_median_ms", "cpu_p99_ms", "cpu_max_ms"))
         outcomes = ", ".join(f"{k} {v}" for k, v in r["outcomes"].items())
         lines.append(f"| {r['set']} | {r['planner']} | {r['scenes']} | {r['reached']} "
                      f"({100 * r['reached'] / r['scenes']:.0f} %) | {r['verify_failures']} "
-                     f"| {_cell(r['time_median_ms'])} / {_cell(r['time_p95_ms'])} "
+                     f"| {_cell(r['time_median_ms'])} / {_cell(r['time_p95_ms'])} | {cpu} "
                      f"| {_cell(r['length_ratio_median'])} / {_cell(r['length_ratio_p95'])} "
                      f"| {_cell(r['min_clearance_mm'])} | {outcomes} |")
     return "\n".join(lines)

@@ -28,7 +28,7 @@ from ..verify import verify
 from . import planners as planner_set
 from . import rrt_connect
 from .metrics import length_ratio, percentile, vertical_reversals
-from .scenes import SetSizes, scene_sets
+from .scenes import ADVERSARIAL_KINDS, SetSizes, scene_sets
 
 #: Seeds of the completeness check's RRT-Connect runs (one past the sweep's seeds, so they are new draws).
 COMPLETENESS_SEEDS = (1001, 1002, 1003)
@@ -62,6 +62,8 @@ class Outcome:
     length_ratio: float | None    #: path length over the straight line, for reached plans
     min_clearance: float | None   #: mm, verify's smallest clearance along the returned path
     verdict: str
+    cpu_seconds: float = 0.0      #: process CPU time of the plan (verify not included)
+    bridged: bool = False         #: reached through the corrected planner's joint-space bridge
 
     @property
     def verify_failure(self) -> bool:
@@ -125,12 +127,14 @@ def run_job(job: Job, settings: planner_set.Settings) -> Outcome:
     ratio = length_ratio(tried.points, job.scene.start, job.scene.goal) if reached else None
     clearance = report.min_clearance if returned and math.isfinite(report.min_clearance) else None
     return Outcome(job.planner, job.set_name, job.index, job.scene.name, tried.status, returned,
-                   bool(report.safe), reached, tried.seconds, verify_seconds, ratio, clearance, report.verdict)
+                   bool(report.safe), reached, tried.seconds, verify_seconds, ratio, clearance, report.verdict,
+                   tried.cpu_seconds, reached and "joint-space bridge" in tried.message)
 
 
 def jobs_for(sets: dict, names) -> list[Job]:
+    """Every planner on every scene; the adversarial set (known answers, no path to find) without RRT-Connect."""
     return [Job(p, set_name, k, scene, k) for p in names for set_name, scenes in sets.items()
-            for k, scene in enumerate(scenes)]
+            for k, scene in enumerate(scenes) if not (set_name == "adversarial" and p in planner_set.RRT_PLANNERS)]
 
 
 def sweep(jobs: list[Job], settings: planner_set.Settings, executor: cf.Executor | None = None, workers: int = 2,
@@ -168,6 +172,7 @@ def summarize(outcomes: list[Outcome], set_order=None) -> list[dict]:
         for o in group:
             outcomes_by_status[o.status] = outcomes_by_status.get(o.status, 0) + 1
         times = [o.seconds * 1e3 for o in group] if installed else []
+        cpu = [o.cpu_seconds * 1e3 for o in group] if installed else []
         ratios = [o.length_ratio for o in group if o.length_ratio is not None]
         clearances = [o.min_clearance for o in group if o.min_clearance is not None]
         rows.append({"planner": planner, "set": set_name, "scenes": len(group),
@@ -176,6 +181,8 @@ def summarize(outcomes: list[Outcome], set_order=None) -> list[dict]:
                      "outcomes": dict(sorted(outcomes_by_status.items())),
                      "time_median_ms": _rounded(percentile(times, 50)),
                      "time_p95_ms": _rounded(percentile(times, 95)),
+                     "cpu_median_ms": _rounded(percentile(cpu, 50)), "cpu_p99_ms": _rounded(percentile(cpu, 99)),
+                     "cpu_max_ms": _rounded(max(cpu) if cpu else None),
                      "length_ratio_median": _rounded(percentile(ratios, 50), 4),
                      "length_ratio_p95": _rounded(percentile(ratios, 95), 4),
                      "min_clearance_mm": _rounded(min(clearances) if clearances else None, 3)})
@@ -207,7 +214,7 @@ def run(params: RunParams | None = None, executor: cf.Executor | None = None) ->
     outcomes = sweep(jobs_for(sets, params.planners), params.settings, executor, params.workers, params.progress)
     results = summarize(outcomes, list(sets))
     checks = {"completeness": completeness_check(outcomes, sets, params, executor) if params.completeness else None,
-              "replan": replan_check()}
+              "replan": replan_check(), "bridge": bridge_check(outcomes), "adversarial": adversarial_check(outcomes)}
     checks["targets"] = targets(results, checks, params)
     checks["wall_seconds"] = round(time.perf_counter() - begin, 1)
     checks["estimate"] = full_run_estimate(outcomes, params)
@@ -218,7 +225,7 @@ def run(params: RunParams | None = None, executor: cf.Executor | None = None) ->
 
 def completeness_check(outcomes: list[Outcome], sets: dict, params: RunParams, executor) -> dict:
     """For every scene the corrected planner fails: does RRT-Connect at cylplan's margins solve it (3 seeds)?"""
-    failed = [o for o in outcomes if o.planner == "corrected" and not o.reached]
+    failed = [o for o in outcomes if o.planner == "corrected" and not o.reached and o.set_name != "adversarial"]
     if not rrt_connect.available():
         return {"failed_scenes": [o.scene for o in failed], "solved_by_rrt": None,
                 "note": "RRT-Connect not installed: " + rrt_connect.INSTALL_HINT}
@@ -229,6 +236,45 @@ def completeness_check(outcomes: list[Outcome], sets: dict, params: RunParams, e
     return {"failed_scenes": [f"{o.set_name}/{o.scene} ({o.status})" for o in failed],
             "solved_by_rrt": solved, "seeds": list(COMPLETENESS_SEEDS),
             "time_limit_s": params.settings.rrt_strict.time_limit}
+
+
+def bridge_check(outcomes: list[Outcome]) -> dict:
+    """The corrected planner's bridged plans against RRT-Connect (strict) on the same scenes: CPU time and length.
+
+    A scene counts where the corrected planner reached the goal through its
+    bridge and RRT-Connect reached it too; CPU is process time (a busy
+    machine does not distort it), lengths are over the straight line.
+    """
+    strict = {(o.set_name, o.index): o for o in outcomes if o.planner == "rrt-connect-strict" and o.reached}
+    pairs = [(o, strict[(o.set_name, o.index)]) for o in outcomes
+             if o.planner == "corrected" and o.bridged and (o.set_name, o.index) in strict]
+    bridged = sum(1 for o in outcomes if o.planner == "corrected" and o.bridged)
+
+    def stat(values, q):
+        return _rounded(percentile(values, q), 4) if values else None
+
+    mine = [a.cpu_seconds * 1e3 for a, _ in pairs]
+    theirs = [b.cpu_seconds * 1e3 for _, b in pairs]
+    return {"bridged": bridged, "paired": len(pairs),
+            "cpu_median_ms": stat(mine, 50), "rrt_cpu_median_ms": stat(theirs, 50),
+            "cpu_max_ms": _rounded(max(mine), 3) if mine else None,
+            "length_ratio_p95": stat([a.length_ratio for a, _ in pairs], 95),
+            "rrt_length_ratio_p95": stat([b.length_ratio for _, b in pairs], 95)}
+
+
+def adversarial_check(outcomes: list[Outcome]) -> dict:
+    """The corrected planner on the adversarial set: each plan's status is one its kind allows, its path safe."""
+    wrong, unsafe, count = [], [], 0
+    for o in outcomes:
+        if o.planner != "corrected" or o.set_name != "adversarial":
+            continue
+        count += 1
+        kind = o.scene[len("adversarial-"):].rsplit("-", 1)[0]
+        if o.status not in ADVERSARIAL_KINDS[kind]:
+            wrong.append(f"{o.scene} ({o.status})")
+        if o.returned_path and not o.safe:
+            unsafe.append(o.scene)
+    return {"scenes": count, "wrong_status": wrong, "unsafe": unsafe}
 
 
 def replan_check() -> dict:
@@ -251,6 +297,7 @@ def targets(results: list[dict], checks: dict, params: RunParams) -> list[dict]:
     by = {(r["planner"], r["set"]): r for r in results}
     sets = [r["set"] for r in results if r["planner"] == "corrected"]
     rrt_ok = any(r["planner"] == "rrt-connect-strict" and "not_installed" not in r["outcomes"] for r in results)
+    rrt_sets = [s for s in sets if ("rrt-connect-strict", s) in by]  # the adversarial set runs without RRT-Connect
     out = []
 
     def add(target: str, holds, detail: str):
@@ -260,7 +307,7 @@ def targets(results: list[dict], checks: dict, params: RunParams) -> list[dict]:
     add("corrected planner: zero verify failures on every set", all(v == 0 for v in failures.values()) if sets else None,
         ", ".join(f"{s} {v}" for s, v in failures.items()))
     if rrt_ok:
-        worse = [s for s in sets if by[("corrected", s)]["reached"] < by[("rrt-connect-strict", s)]["reached"]]
+        worse = [s for s in rrt_sets if by[("corrected", s)]["reached"] < by[("rrt-connect-strict", s)]["reached"]]
         add("success ≥ RRT-Connect's (strict resolution) on every set", not worse,
             "below on: " + ", ".join(worse) if worse else "at or above on every set")
     else:
@@ -274,7 +321,7 @@ def targets(results: list[dict], checks: dict, params: RunParams) -> list[dict]:
                                                                           " (judged only on 1000 scenes)"))
     if rrt_ok:
         slow = []
-        for s in sets:
+        for s in rrt_sets:
             mine, theirs = by[("corrected", s)]["time_median_ms"], by[("rrt-connect-strict", s)]["time_median_ms"]
             if mine is None or theirs is None or mine > theirs / 5:
                 slow.append(f"{s} ({mine} ms vs {theirs} ms)")
@@ -296,6 +343,32 @@ def targets(results: list[dict], checks: dict, params: RunParams) -> list[dict]:
         add("completeness: no scene the corrected planner fails is solved by RRT-Connect (3 seeds × 5 s)",
             not solved, f"{len(completeness['failed_scenes'])} failed; RRT-Connect solves: "
             + (", ".join(solved) if solved else "none"))
+    budget_ms = PlannerParams().time_budget * 1e3
+    tails = {s: by[("corrected", s)] for s in sets if by[("corrected", s)].get("cpu_p99_ms") is not None}
+    regular = {s: r for s, r in tails.items() if s != "adversarial"}
+    over = [f"{s} ({r['cpu_p99_ms']} ms)" for s, r in regular.items() if r["cpu_p99_ms"] > 50.0]
+    add("corrected: CPU time p99 ≤ 50 ms on every set (adversarial aside)", not over if regular else None,
+        "above on: " + ", ".join(over) if over else ", ".join(f"{s} {r['cpu_p99_ms']}" for s, r in regular.items()))
+    worst = {s: r["cpu_max_ms"] for s, r in tails.items()}
+    add(f"corrected: no plan takes more CPU than the budget ({budget_ms:g} ms), on any set",
+        all(v <= budget_ms for v in worst.values()) if worst else None,
+        ", ".join(f"{s} {v}" for s, v in worst.items()))
+    adversarial = checks.get("adversarial") or {}
+    if adversarial.get("scenes"):
+        bad = adversarial["wrong_status"] + [f"{s} (unsafe)" for s in adversarial["unsafe"]]
+        add("adversarial set: every plan ends with its kind's status, safe", not bad,
+            f"{adversarial['scenes']} scenes; " + ("wrong: " + ", ".join(bad[:8]) if bad else "all right"))
+    bridge = checks.get("bridge") or {}
+    if bridge.get("paired"):
+        add("a successful bridge takes at most RRT-Connect's (strict) CPU time, same scenes (median)",
+            bridge["cpu_median_ms"] <= bridge["rrt_cpu_median_ms"],
+            f"{bridge['paired']} scenes: bridged {bridge['cpu_median_ms']} ms, RRT-Connect {bridge['rrt_cpu_median_ms']} ms")
+        add("bridged paths no longer than RRT-Connect's (strict) at p95, same scenes",
+            bridge["length_ratio_p95"] <= bridge["rrt_length_ratio_p95"],
+            f"bridged {bridge['length_ratio_p95']}, RRT-Connect {bridge['rrt_length_ratio_p95']}")
+    else:
+        add("bridged plans against RRT-Connect (strict) on the same scenes", None,
+            f"{bridge.get('bridged', 0)} bridged plans, none paired with an RRT-Connect solve in this run")
     replan = checks["replan"]
     add("paper-six-obstacles replans in under 20 ms", replan["time_median_ms"] < 20,
         f"median {replan['time_median_ms']} ms over {replan['replans']} replans")
@@ -308,7 +381,8 @@ def full_run_estimate(outcomes: list[Outcome], params: RunParams, full: SetSizes
     """Seconds the full run would take with ``params.workers`` workers, from this run's mean times per set."""
     full = full or SetSizes()
     count = {"easy": full.easy, "hard": full.hard, "dense": full.dense, "thin-posts": full.thin_posts,
-             "arm-long-way": full.arm_long_way, "arm-compact": full.arm_compact, "low-goals": full.low_goals}
+             "arm-long-way": full.arm_long_way, "arm-compact": full.arm_compact, "low-goals": full.low_goals,
+             "adversarial": full.adversarial}
     per_set: dict[str, list[float]] = {}
     scenes: dict[str, set] = {}
     for o in outcomes:
@@ -318,7 +392,7 @@ def full_run_estimate(outcomes: list[Outcome], params: RunParams, full: SetSizes
     for name, times in per_set.items():
         per_scene = sum(times) / max(1, len(scenes[name]))  # all planners on one scene
         total += per_scene * count.get(name, len(scenes[name]))
-    failures = sum(1 for o in outcomes if o.planner == "corrected" and not o.reached)
+    failures = sum(1 for o in outcomes if o.planner == "corrected" and not o.reached and o.set_name != "adversarial")
     measured = sum(len(v) for v in scenes.values())
     full_scenes = sum(count.values())
     completeness = failures / max(1, measured) * full_scenes * len(COMPLETENESS_SEEDS) * 5.0

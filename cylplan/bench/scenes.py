@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import Final
 
 import numpy as np
 
@@ -46,6 +47,7 @@ class SetSizes:
     arm_long_way: int = 300
     arm_compact: int = 300
     low_goals: int = 500
+    adversarial: int = 200
     examples: bool = True
 
     def __post_init__(self):
@@ -59,19 +61,21 @@ class SetSizes:
 
     @classmethod
     def named(cls, size: str) -> "SetSizes":
-        """``"quick"`` (under a minute), ``"medium"`` (a few minutes) or ``"full"`` (the issue's run).
+        """``"quick"`` (30 scenes a set, under two minutes on 2 cores), ``"medium"`` (a few minutes) or ``"full"``.
 
         Under cylplan's test switch (``cylplan.RUNNING_AS_TEST``) ``"quick"`` is shortened to one scene
         per set, the same work on fewer scenes: the suite runs the quick run as a student types it.
         """
         import cylplan
 
-        quick = (cls(easy=1, hard=1, dense=1, thin_posts=1, arm_long_way=1, arm_compact=1, low_goals=1, examples=False)
+        quick = (cls(easy=1, hard=1, dense=1, thin_posts=1, arm_long_way=1, arm_compact=1, low_goals=1,
+                     adversarial=4, examples=False)
                  if cylplan.RUNNING_AS_TEST else
-                 cls(easy=3, hard=6, dense=3, thin_posts=3, arm_long_way=3, arm_compact=2, low_goals=3))
+                 cls(easy=30, hard=30, dense=30, thin_posts=30, arm_long_way=30, arm_compact=30, low_goals=30,
+                     adversarial=32))
         sizes = {"quick": quick,
-                 "medium": cls(easy=25, hard=80, dense=25, thin_posts=25, arm_long_way=20, arm_compact=20,
-                               low_goals=25),
+                 "medium": cls(easy=50, hard=100, dense=50, thin_posts=50, arm_long_way=50, arm_compact=50,
+                               low_goals=50, adversarial=60),
                  "full": cls()}
         if size not in sizes:
             raise ParameterError("size", size, f"must be one of {sorted(sizes)}")
@@ -87,7 +91,8 @@ def scene_sets(sizes: SetSizes) -> dict[str, list[Scene]]:
                 "arm-long-way": (sizes.arm_long_way, long_way_scene),
                 "arm-compact": (sizes.arm_compact, lambda s: random_scene(s, hard=True, arm=COMPACT_ARM)
                                 .replace(name=f"arm-compact-{s}")),
-                "low-goals": (sizes.low_goals, low_goal_scene)}
+                "low-goals": (sizes.low_goals, low_goal_scene),
+                "adversarial": (sizes.adversarial, adversarial_scene)}
     sets = {name: [build(seed) for seed in range(count)] for name, (count, build) in builders.items() if count}
     if sizes.examples:
         sets["examples"] = [Scene.example(name) for name in Scene.examples()]
@@ -180,6 +185,72 @@ def low_goal_scene(seed: int, arm: Arm | None = None) -> Scene:
         if start is not None:
             return _scene(rows, start, goal, arm, f"low-goals-{seed}")
     raise SceneError("seed", seed, "gave no low-goal scene in 1000 tries: use another seed")
+
+
+#: The adversarial set's kinds, in turn by seed, and the statuses each must end with (every one within the budget).
+ADVERSARIAL_KINDS: Final = {
+    "ring": ("local_minimum", "arm_blocked", "no_virtual_goal", "time_limit"),  # posts all round the base
+    "wall": ("local_minimum", "arm_blocked", "no_virtual_goal", "time_limit"),  # a wall across q1's sector
+    "goal-in-margin": ("goal_blocked",),   # the arm at the goal 0.5 mm beside a post taller than the arm
+    "boxed-start": ("start_blocked",),     # a post taller than the arm 0.5 mm beside the arm at the start
+}
+
+
+def adversarial_scene(seed: int) -> Scene:
+    """Scenes no plan may solve, or must refuse at once: rings of posts, walls, goals in a margin, boxed-in starts.
+
+    The kind goes by ``seed`` in ``ADVERSARIAL_KINDS``' order and is in the
+    scene's name (``adversarial-<kind>-<seed>``); ``ADVERSARIAL_KINDS`` says
+    the statuses a planner may answer it with.
+    """
+    arm = Arm()
+    kind = list(ADVERSARIAL_KINDS)[seed % len(ADVERSARIAL_KINDS)]
+    rng = np.random.default_rng([seed, 5])
+    name = f"adversarial-{kind}-{seed}"
+    low, high = arm.q1_limits
+    for _ in range(1000):
+        if kind == "ring":  # posts taller than the arm rises, round the base inside every reach: each sector a cell
+            count, r = int(rng.integers(4, 7)), float(rng.uniform(120.0, 170.0))
+            radius = float(rng.uniform(20.0, 30.0))
+            turn = float(rng.uniform(0.0, 2 * math.pi))
+            rows = [(r * math.cos(turn + 2 * math.pi * k / count), r * math.sin(turn + 2 * math.pi * k / count),
+                     radius, 900.0) for k in range(count)]
+            sector = 2 * math.pi / count  # start and goal in different cells
+            q_a = float(rng.uniform(low, high - sector))
+            q_b = float(rng.uniform(q_a + sector, high))
+        elif kind == "wall":  # overlapping posts along a radial line between start and goal, taller than the arm
+            q_a = float(rng.uniform(low, low + 0.3 * (high - low)))
+            q_b = float(rng.uniform(low + 0.7 * (high - low), high))
+            angle = (q_a + q_b) / 2 + math.pi / 2  # the arm's q1 = 0 points along +y
+            b = arm.workspace_bounds()
+            radius = float(rng.uniform(10.0, 14.0))
+            rows = [(d * math.cos(angle), d * math.sin(angle), radius, 2000.0)
+                    for d in np.arange(b.r_inner - 30.0, b.r_outer + 40.0, 1.6 * radius)]
+        else:
+            q_a = float(rng.uniform(low, low + 0.4 * (high - low)))
+            q_b = float(rng.uniform(low + 0.6 * (high - low), high))
+            rows = []
+        q2 = float(rng.uniform(0.3, 0.7) * arm.q2_limits[1])
+        q3 = float(rng.uniform(0.4, 0.9) * arm.q3_limits[1])
+        start, goal = np.array([q_a, q2, q3, 0.0]), np.array([q_b, q2, q3, 0.0])
+        if kind == "goal-in-margin":
+            rows = [_post_beside_the_arm(arm, goal, 0.5, float(rng.uniform(15.0, 30.0)), 2000.0)]
+        elif kind == "boxed-start":
+            rows = [_post_beside_the_arm(arm, start, 0.5, float(rng.uniform(15.0, 30.0)), 2000.0)]
+        try:
+            return _scene([tuple(round(v, 6) for v in row) for row in rows], arm.fk(start), arm.fk(goal), arm, name)
+        except SceneError:
+            continue  # a post the draw put where the scene's own rules refuse it: draw again
+    raise SceneError("seed", seed, f"gave no {kind} scene in 1000 tries: use another seed")
+
+
+def _post_beside_the_arm(arm: Arm, q, gap: float, radius: float, height: float) -> tuple[float, float, float, float]:
+    """A post of ``radius`` whose side lies ``gap`` mm from the horizontal arm at q, beside its middle."""
+    carriage, hand, _ = (p[:2] for p in arm.body(q))
+    mid = (carriage + hand) / 2
+    across = np.array([-(hand[1] - carriage[1]), hand[0] - carriage[0]])
+    x, y = mid + across / np.linalg.norm(across) * (radius + gap)
+    return (float(x), float(y), radius, height)
 
 
 # ------------------------------------------------------------------ helpers

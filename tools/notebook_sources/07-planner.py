@@ -39,9 +39,14 @@ print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
 # %% [markdown]
 # The statuses: **reached**; **local_minimum** (progress stalled and no escape worked);
 # **arm_blocked** (no q2 height clears the arm); **no_virtual_goal** (the line leaves W and no
-# proper V_g exists); **step_limit**; and **collided** and **left_workspace**, which only the
-# paper's own pipeline can return (its path runs through an obstacle, or steps outside the joint
-# limits; either way the path is kept for study). The planner always ends with one of them.
+# proper V_g exists); **step_limit**; **time_limit** (the plan's `time_budget`, 0.5 s of CPU by
+# default, ran out: you get the path found so far, every motion of it proven clear); **cancelled**
+# (the caller stopped it: `SceneEditor` does when you drag on); **goal_blocked** and
+# **start_blocked** (the arm at the goal, or boxed in at the start, lies closer to an obstacle than
+# the motion proof's `sweep_margin`: reported at once, without a search); and **collided** and
+# **left_workspace**, which only the paper's own pipeline can return (its path runs through an
+# obstacle, or steps outside the joint limits; either way the path is kept for study). The
+# planner always ends with one of them.
 
 # %% tags=["nbval-check-output"]
 short = cylplan.plan(scene, params=params.replace(max_steps=20))
@@ -64,10 +69,13 @@ plt.show()
 
 # %% [markdown]
 # ## Edit the scene
-# Pick an obstacle and move it, or move the goal: the path is replanned and redrawn at once
-# (tens of milliseconds). An invalid scene, say an obstacle on the start, is refused with the
-# reason, and the last valid one stays. (The editor gives the bridge, below, a smaller budget,
-# so a drag through a spot with no way in answers at once.)
+# Pick an obstacle and move it, or move the goal: the path is replanned and redrawn. The plan
+# itself takes a few milliseconds; what you see also waits for the kernel and the browser, so
+# expect the view to follow within a fraction of a second (longer on a busy JupyterHub). While a
+# replan runs the readout says **searching…**. A new move cancels a replan that is still running,
+# and each replan gets 0.2 s of CPU: where there is no way in, you read *no path within 0.2 s*
+# and see the path found so far. An invalid scene, say an obstacle on the start, is refused with
+# the reason, and the last valid one stays.
 
 # %%
 SceneEditor(scene)
