@@ -1,9 +1,12 @@
-"""The SceneEditor as a student drags it: JupyterLab in headless Chromium, paper-six-obstacles.
+"""The SceneEditor as a student drags it: JupyterLab in headless Chromium.
 
 Baseline: one slider move, from the key press to the last redraw in the page.
 Measured: a drag through 25 positions (a key press every 20 ms); the view
-must settle within 100 ms of the last move, because moves that arrive while a
-replan runs are dropped and only the latest is planned.
+must settle within 100 ms of the last move, because a move that arrives while
+a replan runs cancels it and only the latest is planned. Twice: on
+``paper-six-obstacles``, and on it with four posts taller than the arm round
+the base, where no position of the drag has a way (each replan searches until
+its 0.2 s budget, or until the next move cancels it).
 """
 
 from __future__ import annotations
@@ -18,8 +21,9 @@ sys.path.insert(0, str(ROOT))
 
 from tests.browser import browser, jupyter_lab, require_chromium, run_notebook  # noqa: E402
 
-NOTEBOOK = ["import cylplan\nfrom cylplan.widgets import SceneEditor",
-            "SceneEditor(cylplan.Scene.example('paper-six-obstacles'))"]
+SCENES = {"paper-six-obstacles": "cylplan.Scene.example('paper-six-obstacles')",
+          "four posts round the base (no way)": "cylplan.Scene.example('paper-six-obstacles').replace(obstacles=["
+          "cylplan.Cylinder(x, y, 25, 900) for x, y in [(150, 0), (0, 150), (-150, 0), (0, -150)]])"}
 
 WATCH = """() => {
   const frame = document.querySelector('.cylplan-viewer');
@@ -56,27 +60,28 @@ def main() -> dict:
         require_chromium()
     except BaseException as reason:  # noqa: BLE001 - pytest's skip outside pytest: say why and go on
         require = str(reason)
-    print("SceneEditor in JupyterLab, headless Chromium (paper-six-obstacles):")
+    print("SceneEditor in JupyterLab, headless Chromium:")
     if require:
         print(f"  skipped: {require}")
         return {}
-    root = pathlib.Path(tempfile.mkdtemp())
-    nb = nbformat.v4.new_notebook()
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    nb.cells = [nbformat.v4.new_code_cell(c) for c in NOTEBOOK]
-    nbformat.write(nb, root / "editor.ipynb")
-    with jupyter_lab(root) as (url, token), browser(1200, 1000) as page:
-        run_notebook(page, url, token, "editor.ipynb")
-        page.locator(".cylplan-viewer").first.scroll_into_view_if_needed()
-        # Back and forth, so the goal stays where the scene is valid (every move is replanned and drawn).
-        single = min(settle_ms(page, 1, 0, key) for key in ("ArrowLeft", "ArrowRight") * 2)
-        drags = [settle_ms(page, 25, 20, key) for key in ("ArrowLeft", "ArrowRight") * 2]
-        drag = max(drags)
-    print(f"  one move, key press to last redraw [baseline]    {single:8.1f} ms")
-    print(f"  25-position drag, last move to last redraw        {drag:8.1f} ms  {drag / single:6.2f}x baseline"
-          f"  (target: under 100 ms)")
-    return {"editor_single_move_ms": single, "editor_drag_settle_ms": drag}
-
-
-if __name__ == "__main__":
-    main()
+    out = {}
+    for name, scene in SCENES.items():
+        root = pathlib.Path(tempfile.mkdtemp())
+        nb = nbformat.v4.new_notebook()
+        nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+        nb.cells = [nbformat.v4.new_code_cell(c) for c in ("import cylplan\nfrom cylplan.widgets import SceneEditor",
+                                                          f"SceneEditor({scene})")]
+        nbformat.write(nb, root / "editor.ipynb")
+        with jupyter_lab(root) as (url, token), browser(1200, 1000) as page:
+            run_notebook(page, url, token, "editor.ipynb")
+            page.locator(".cylplan-viewer").first.scroll_into_view_if_needed()
+            # Back and forth, so the goal stays where the scene is valid (every move is replanned and drawn).
+            single = min(settle_ms(page, 1, 0, key) for key in ("ArrowLeft", "ArrowRight") * 2)
+            drags = [settle_ms(page, 25, 20, key) for key in ("ArrowLeft", "ArrowRight") * 2]
+            drag = max(drags)
+        print(f"  {name}: one move, key press to last redraw [baseline]    {single:8.1f} ms")
+        print(f"  {name}: 25-position drag, last move to last redraw        {drag:8.1f} ms  "
+              f"{drag / single:6.2f}x baseline  (target: under 100 ms)")
+        key = "editor" if name == "paper-six-obstacles" else "editor_no_way"
+        out |= {f"{key}_single_move_ms": single, f"{key}_drag_settle_ms": drag}
+    return out

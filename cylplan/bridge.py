@@ -69,7 +69,8 @@ class _Checks:
         self.sweep_margin: float = float(proof.sweep_margin)
         self.sweep_spacing: float = float(proof.sweep_spacing)
         self.sweep_reach: float = collision.hit_reach(self.sweep_margin, self.sweep_margin, self.sweep_margin)
-        self.reach: float = max(collision.hit_reach(self.f, self.f_z, self.f_ee), self.sweep_reach)
+        self.margin_reach: float = collision.hit_reach(self.f, self.f_z, self.f_ee)
+        self.reach: float = max(self.margin_reach, self.sweep_reach)
 
     def keeps_margins(self, q: Joints, rows: list[Row]) -> bool:
         body = collision.body_one(self.g, q[0], q[1], q[2])
@@ -109,20 +110,33 @@ class _Checks:
         an accepted pose too) keeps the margins.
         """
         rows = self.near(poses)
-        usable = len(poses)
-        for k in range(1, len(poses)):
-            if k == len(poses) - 1 and exempt_last:
-                break
-            if not self.keeps_margins(poses[k], rows):
+        g, n = self.g, len(poses)
+        usable = n
+        gaps: list[float] = []  # per pose, a lower bound on the body's distance to the obstacles
+        for k in range(n):
+            q = poses[k]
+            body = collision.body_one(g, q[0], q[1], q[2])
+            tested = 0 < k and not (k == n - 1 and exempt_last)
+            least, hit = math.inf, False
+            for row in rows:
+                gap = collision.body_gap_one(body, row)
+                least = min(least, gap)
+                if tested and gap <= self.margin_reach and collision.body_hits_one(body, row, self.f, self.f_z,
+                                                                                   self.f_ee):
+                    hit = True
+                    break
+            if hit:
                 usable = k
                 break
+            gaps.append(least)
         if usable < 2:
             return 1
-        prefix = poses[:usable]
-        margin = self.sweep_margin
-        for k in collision.suspect_motions(self.g, prefix, rows, self.sweep_reach):
-            if collision.motion_meets(self.g, prefix[k], prefix[k + 1], rows, margin, self.sweep_spacing):
-                return k + 1
+        # The motion proof where a motion may come within reach (collision.suspect_motions, from the gaps above).
+        for k in range(usable - 1):
+            a, b = poses[k], poses[k + 1]
+            if min(gaps[k], gaps[k + 1]) <= 0.5 * collision.max_body_motion_one(g, a, b) + self.sweep_reach:
+                if collision.motion_meets(g, a, b, rows, self.sweep_margin, self.sweep_spacing):
+                    return k + 1
         return usable
 
     def segment_clear(self, a: Joints, b: Joints, step: float) -> bool:

@@ -53,6 +53,20 @@ short = cylplan.plan(scene, params=params.replace(max_steps=20))
 print("with max_steps = 20:", short.status.value, "-", short.message)
 
 # %% [markdown]
+# Every plan also has a **time budget**: `time_budget` seconds of CPU (0.5 by default). Steps a
+# thousand times smaller than the defaults cannot reach the goal within a millisecond; a
+# `sweep_margin` of a metre cannot be kept at the goal at all, and the planner says so before it
+# searches (0 steps):
+
+# %% tags=["nbval-check-output"]
+tiny_steps = cylplan.plan(scene, params=params.replace(alpha_near=0.05, alpha_far=0.05, stall_window=100_000,
+                                                       max_steps=100_000, time_budget=0.001))
+print("1 ms for 0.05 mm steps:", tiny_steps.status.value, "| a path so far:", len(tiny_steps.points) > 1,
+      "| safe:", cylplan.verify(tiny_steps, scene).safe)
+wide = cylplan.plan(scene, params=params.replace(sweep_margin=1000.0))
+print("sweep_margin = 1 m:", wide.status.value, "after", wide.steps, "steps -", wide.message)
+
+# %% [markdown]
 # ## Step by step
 # Drag the step slider or press play: the arm, the attract (green), repel (magenta) and
 # resultant (black) vectors, and the step's events. The arm walks the field's own steps (the
