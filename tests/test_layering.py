@@ -82,3 +82,12 @@ def test_the_planner_loop_reads_top_to_bottom_in_one_module():
     assert "field_loop" in names and not any(isinstance(node, ast.ClassDef) for node in tree.body)
     used = {m for m, _ in imports_of(PACKAGE / "planner.py")}
     assert {"corrected_step", "paper_step", "escapes", "postpass", "run_state", "plans", "planner_params"} <= used
+
+
+def test_the_architecture_page_names_every_module():
+    """docs/architecture.md is where a newcomer finds what each module owns: every module is on it."""
+    page = (PACKAGE.parent / "docs" / "architecture.md").read_text()
+    missing = [str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
+               if path.name != "__init__.py" and f"`{path.name}`" not in page]
+    assert not missing, f"not on docs/architecture.md: {missing}"
+    assert " → ".join(ORDER) in " ".join(page.split())  # the chain as the layering test holds it
