@@ -27,6 +27,11 @@ from .run_state import RunState
 
 
 def corrected_step(run: RunState, target: Vec3) -> str:
+    """One corrected step from P_h toward ``target`` (eq. 6–12, 15–22): "moved", "arrived", "blocked" or "stalled".
+
+    The step's vectors go to the trace (``run.record``); the pose, when the
+    motion to it is proven clear, to the path (``move_to``).
+    """
     a, q_h = run.points[-1], run.q[-1]
     d = (target[0] - a[0], target[1] - a[1], target[2] - a[2])  # attract vector P_h→P_g (eq. 6)
     distance = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

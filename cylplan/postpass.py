@@ -66,7 +66,7 @@ def shortcut(run: RunState) -> int:
     """Replace runs of the finished path by straight lines, each proven clear; the number of lines.
 
     The path is reduced to its corners (``corner_indices``); from each corner the
-    farthest later corner joined by a proven line (``_proven_line``) is
+    farthest later corner joined by a proven line (``proven_line``) is
     taken, else the path to the next corner is kept as it was. At most
     ``MAX_SHORTCUT_TRIES`` lines are tested.
     """

@@ -367,6 +367,29 @@ def test_a_replan_with_no_way_says_no_path_within_the_budget_and_shows_the_path_
     assert cylplan.verify(editor.result, editor.scene).safe
 
 
+def test_a_replan_that_takes_a_while_says_searching_and_a_quick_one_does_not():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    editor = W.SceneEditor(scene, background=True)
+    assert editor.settle(30) and "searching" not in editor.readout.value
+    release, seen = threading.Event(), []
+    real_plan = editor._plan
+
+    def plan_after_a_while(s):
+        release.wait(10)
+        return real_plan(s)
+
+    editor._plan = plan_after_a_while
+    editor.goal["y"].value = editor.goal["y"].value + 5.0
+    for _ in range(200):
+        if "searching…" in editor.readout.value:
+            seen.append(editor.readout.value)
+            break
+        threading.Event().wait(0.01)
+    release.set()
+    assert editor.settle(30) and seen and "<table" in seen[0]  # the last result stays below, marked stale
+    assert "searching" not in editor.readout.value and "reached" in editor.readout.value
+
+
 def test_a_new_drag_cancels_the_stale_replan_and_the_last_position_wins():
     scene = four_posts(cylplan.Scene.example("paper-six-obstacles"))
     editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=600.0), background=True)

@@ -238,6 +238,8 @@ class StepExplorer(widgets.VBox):
 #: RRT-Connect iterations the SceneEditor's replans give the bridge (a dead end then answers within ~0.3 s).
 #: s of CPU time a replan of ``SceneEditor`` may take before it answers "no path within" it.
 EDITOR_TIME_BUDGET = 0.2
+#: s a replan runs before the readout says "searching…".
+SEARCHING_AFTER = 0.05
 
 
 class SceneEditor(widgets.VBox):
@@ -253,8 +255,9 @@ class SceneEditor(widgets.VBox):
     the editor never works on a position the user has left. By default each
     replan gets ``EDITOR_TIME_BUDGET`` (0.2 s of CPU) instead of the library's
     0.5 s, so that a drag through a spot with no way in answers at once: the
-    readout says "searching…" while a replan runs, then the result, or "no path
-    within 0.2 s" with the path found so far. ``params=PlannerParams()`` gives
+    readout says "searching…" while a replan runs longer than
+    ``SEARCHING_AFTER``, then the result, or "no path within 0.2 s" with the
+    path found so far. ``params=PlannerParams()`` gives
     the library's budget.
     """
 
@@ -348,6 +351,10 @@ class SceneEditor(widgets.VBox):
     def _plan(self, scene):
         return plan(scene, params=self.params, seed=self.seed, cancel=self._cancel)
 
+    def _say_searching(self) -> None:
+        shown = self.readout.value
+        self.readout.value = "<b>searching…</b>" + (shown[shown.index("<table"):] if "<table" in shown else "")
+
     def _replan(self, job) -> None:
         obstacles, goal = job
         try:
@@ -355,9 +362,15 @@ class SceneEditor(widgets.VBox):
         except CylplanError as error:
             self.readout.value = f"<b>not a valid scene:</b> {html.escape(describe(error))}"
             return
-        shown = self.readout.value
-        self.readout.value = "<b>searching…</b>" + shown[shown.index("<table"):] if "<table" in shown else "<b>searching…</b>"
-        result = self._plan(scene)
+        # "searching…" only for a replan that takes a while: a quick one would just flicker, and cost a message.
+        searching = threading.Timer(SEARCHING_AFTER, self._say_searching)
+        searching.daemon = True
+        searching.start()
+        try:
+            result = self._plan(scene)
+        finally:
+            searching.cancel()
+            searching.join()  # a "searching…" already on its way is written before the result, never after
         if result.status is Status.CANCELLED:  # a newer position is waiting: it is planned next
             self.cancelled += 1
             return
