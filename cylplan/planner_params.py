@@ -69,7 +69,7 @@ class PlannerParams:
     vg_t_step: float = 0.02        #: step of t_m along m→B (eq. 25)
     vg_random_tries: int = 40      #: new midpoints tried by eq. (27)
     paper_q2_tries: int = 100      #: m of eq. (21) in paper mode
-    bridge_iterations: int = 2000   #: RRT-Connect iterations of the joint-space bridge where the field fails (0: none)
+    bridge_iterations: int = 10000  #: RRT-Connect iterations of the joint-space bridge where the field fails (0: none)
     shortcut: bool = True          #: shorten the finished path by proven-clear straight lines (corrected mode)
     time_budget: float = 0.5       #: s of the planning thread's CPU time before TIME_LIMIT (the path so far)
 

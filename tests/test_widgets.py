@@ -400,7 +400,7 @@ def test_a_new_drag_cancels_the_stale_replan_and_the_last_position_wins():
         started.set()
         return real_plan(s)
 
-    assert editor.settle(600)  # the first, unsolvable, plan at 2000 bridge iterations: it ends by itself
+    assert editor.settle(600)  # the first, unsolvable, plan at 10 000 bridge iterations: it ends by itself
     editor._plan = plan_slowly
     editor.params = editor.params.replace(bridge_iterations=100_000)
     editor.goal["y"].value = editor.goal["y"].value + 5.0  # a replan that would search for a long while

@@ -209,9 +209,9 @@ def adversarial_scene(seed: int) -> Scene:
     name = f"adversarial-{kind}-{seed}"
     low, high = arm.q1_limits
     for _ in range(1000):
-        if kind == "ring":  # posts taller than the arm rises, round the base inside every reach: each sector a cell
-            count, r = int(rng.integers(4, 7)), float(rng.uniform(120.0, 170.0))
-            radius = float(rng.uniform(20.0, 30.0))
+        if kind == "ring":  # posts taller than the arm rises, across the inner radius: each sector a closed cell
+            count, radius = int(rng.integers(4, 7)), float(rng.uniform(20.0, 30.0))
+            r = arm.workspace_bounds().r_inner + radius - float(rng.uniform(3.0, 10.0))  # no reach passes inside
             turn = float(rng.uniform(0.0, 2 * math.pi))
             rows = [(r * math.cos(turn + 2 * math.pi * k / count), r * math.sin(turn + 2 * math.pi * k / count),
                      radius, 900.0) for k in range(count)]
