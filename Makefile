@@ -71,7 +71,7 @@ test-loaded:
 	  trap 'kill $$hog1 $$hog2 2>/dev/null' EXIT INT TERM; $(MAKE) test
 
 ## Benchmarks: ratios against baselines measured in the same run; then the planner benchmark of issue #13
-## (cylplan.bench, about 8 min on 2 cores) into docs/bench/, the committed report.
+## (cylplan.bench, about 12 min on 2 cores) into docs/bench/, the committed report.
 bench: $(STAMP) $(BENCH_EXTRA)/.installed
 	-$(PY) -m pip install --quiet roboticstoolbox-python
 	PYTHONPATH=$(CURDIR)/$(BENCH_EXTRA) $(PY) benchmarks/run.py
