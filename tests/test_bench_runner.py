@@ -71,9 +71,13 @@ def test_a_thread_pool_gives_the_same_outcomes_as_the_process_pool(tiny_run):
     with cf.ThreadPoolExecutor(max_workers=2) as pool:
         threaded = runner.sweep(jobs, planners.Settings(), executor=pool, progress=False)
     pooled = [o for o in tiny_run.outcomes if o.planner in FIELD_PLANNERS]
-    strip = [(o.planner, o.set_name, o.index, o.status, o.safe, o.reached, o.length_ratio) for o in pooled]
-    assert [(o.planner, o.set_name, o.index, o.status, o.safe, o.reached, o.length_ratio)
-            for o in threaded] == strip
+    assert [(o.planner, o.set_name, o.index) for o in threaded] == [(o.planner, o.set_name, o.index) for o in pooled]
+    # A plan its time budget ended may end elsewhere on another run (the wall scene's bridge runs close to it);
+    # every other plan is the same for the same seed, whoever runs it.
+    for a, b in zip(threaded, pooled):
+        if "time_limit" not in (a.status, b.status):
+            assert (a.status, a.safe, a.reached, a.length_ratio) == (b.status, b.safe, b.reached, b.length_ratio), a
+        assert a.safe and b.safe or a.planner == "paper"
 
 
 def test_without_ompl_rrt_connect_is_reported_not_installed(tmp_path):

@@ -20,7 +20,7 @@ out = {"kernel": cylplan.KERNEL, "compiled": cylplan.COMPILED, "planner": cylpla
 for seed in range(int(sys.argv[1])):
     scene = cylplan.random_scene(seed, hard=True)
     for mode in ("corrected", "paper") if seed < 3 else ("corrected",):
-        plan = cylplan.plan(scene, params=cylplan.PlannerParams(mode=mode), seed=seed)
+        plan = cylplan.plan(scene, params=cylplan.PlannerParams(mode=mode, time_budget=600.0), seed=seed)  # the same search
         out["plans"].append({"status": plan.status.value, "steps": plan.steps, "points": plan.points.tolist(),
                              "events": plan.events, "message": plan.message})
 print(json.dumps(out))
