@@ -59,12 +59,15 @@ print("with max_steps = 20:", short.status.value, "-", short.message)
 # searches (0 steps):
 
 # %% tags=["nbval-check-output"]
-tiny_steps = cylplan.plan(scene, params=params.replace(alpha_near=0.05, alpha_far=0.05, stall_window=100_000,
-                                                       max_steps=100_000, time_budget=0.001))
-print("1 ms for 0.05 mm steps:", tiny_steps.status.value, "| a path so far:", len(tiny_steps.points) > 1,
+tiny = params.replace(alpha_near=0.05, alpha_far=0.05, stall_window=100_000,
+                      max_steps=100_000, time_budget=0.001)
+tiny_steps = cylplan.plan(scene, params=tiny)
+print("1 ms for 0.05 mm steps:", tiny_steps.status.value,
+      "| a path so far:", len(tiny_steps.points) > 1,
       "| safe:", cylplan.verify(tiny_steps, scene).safe)
 wide = cylplan.plan(scene, params=params.replace(sweep_margin=1000.0))
-print("sweep_margin = 1 m:", wide.status.value, "after", wide.steps, "steps -", wide.message)
+print("sweep_margin = 1 m:", wide.status.value, "after", wide.steps, "steps -",
+      wide.message)
 
 # %% [markdown]
 # ## Step by step
