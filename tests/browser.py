@@ -188,7 +188,7 @@ def run_all_cells(page, tries: int = 5) -> None:
             accept_kernel_dialog(page)
             continue
         try:
-            page.wait_for_function(started, timeout=10_000)
+            page.wait_for_function(started, timeout=30_000)  # a kernel beside two CPU hogs may take this long
             return
         except Exception:  # noqa: BLE001 - Playwright's TimeoutError: try the menu again
             accept_kernel_dialog(page)
