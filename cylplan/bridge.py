@@ -72,13 +72,6 @@ class _Checks:
         self.margin_reach: float = collision.hit_reach(self.f, self.f_z, self.f_ee)
         self.reach: float = max(self.margin_reach, self.sweep_reach)
 
-    def keeps_margins(self, q: Joints, rows: list[Row]) -> bool:
-        body = collision.body_one(self.g, q[0], q[1], q[2])
-        for row in rows:
-            if collision.body_hits_one(body, row, self.f, self.f_z, self.f_ee):
-                return False
-        return True
-
     def near(self, poses: list[Joints]) -> list[Row]:
         """The obstacles a test along ``poses`` (one straight joint motion) could meet; the others are too far.
 
