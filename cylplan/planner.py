@@ -47,7 +47,7 @@ from typing import SupportsIndex
 
 import numpy as np
 
-from . import collision, escapes, postpass, virtual_goal
+from . import collision, escapes, postpass, reachability, virtual_goal
 from .arm import Arm
 from .collision import Joints
 from .corrected_step import corrected_step
@@ -194,6 +194,10 @@ def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:
     p = run.params
     dead_end = status in (Status.LOCAL_MINIMUM, Status.ARM_BLOCKED, Status.NO_VIRTUAL_GOAL)
     if dead_end and p.escape and p.bridge_iterations > 0:  # not STEP_LIMIT: that is the caller's budget
+        proof = no_path(run)
+        if proof is not None:
+            run.event(f"field ended {status.value}: no path exists ({len(proof.walls)} obstacle(s) wall the start in)")
+            return Status.NO_PATH, _no_path_message(run, proof, status, message)
         poses = postpass.bridge_to_goal(run)
         run.bridge_poses = poses
         if poses:
@@ -209,6 +213,28 @@ def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:
         if run.budget.reason:
             run.event("shortcut pass cut short by the time budget")
     return status, message
+
+
+def no_path(run: RunState) -> reachability.Separation | None:
+    """The proof that no motion from the start to the goal keeps the margins (``reachability``), or None."""
+    goal = run.scene.goal
+    q_goal = run.geometry.ik_one(float(goal[0]), float(goal[1]), float(goal[2]))
+    return reachability.separation(run.geometry, run.rows, run.margins, run.q[0], q_goal)
+
+
+def _no_path_message(run: RunState, proof: reachability.Separation, status: Status, message: str) -> str:
+    f, f_z, f_ee = proof.margins
+    walls = proof.walls
+    shown_walls = [str(k) for k in walls[:5]] + ([f"{len(walls) - 5} more"] if len(walls) > 6 else
+                                                   [str(k) for k in walls[5:]])
+    named = (f"obstacle {walls[0]} walls" if len(walls) == 1
+             else "obstacles " + ", ".join(shown_walls[:-1]) + f" and {shown_walls[-1]} wall")
+    kept = (f"no motion from the start to the goal keeps the margins (F = {f:g}, F_z = {f_z:g}, F_ee = {f_ee:g} mm)"
+            if proof.margins == run.margins else
+            f"the start and goal keep only {f / run.margins[0]:.0%} of the margins, and no motion between them keeps "
+            f"even that (F = {f:.2g}, F_z = {f_z:.2g}, F_ee = {f_ee:.2g} mm)")
+    return (f"no path exists: {kept}, not even at the arm's top height, where {named} the start in; the field ended "
+            f"{status.value} ({message}). Move one of them, or lower the margins")
 
 
 def stopped(run: RunState, where: str) -> tuple[Status, str]:

@@ -34,6 +34,7 @@ class Status(str, Enum):
     CANCELLED = "cancelled"              # the caller cancelled the run (plan's ``cancel``): the path so far
     START_BLOCKED = "start_blocked"      # the arm at the start is within sweep_margin of an obstacle: no motion can leave
     GOAL_BLOCKED = "goal_blocked"        # the arm at the goal is within sweep_margin of an obstacle: no motion can end there
+    NO_PATH = "no_path"                  # proven (reachability): no motion from the start to the goal keeps the margins
     COLLIDED = "collided"                # paper mode only: its path runs through an obstacle
     LEFT_WORKSPACE = "left_workspace"    # paper mode only: its printed pipeline stepped outside the joint limits
 

@@ -41,7 +41,7 @@ CHUNK_ELEMENTS = 2**18
 MAX_SAMPLES = 20_000_000
 
 _MOVING_STATUSES = ("local_minimum", "arm_blocked", "no_virtual_goal", "step_limit", "time_limit", "cancelled",
-                    "start_blocked", "goal_blocked")
+                    "start_blocked", "goal_blocked", "no_path")
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ import pathlib
 import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parent.parent / "cylplan"
-ORDER = ["symbolic", "arm", "obstacles", "scene", "vectors", "collision", "virtual_goal", "joints", "bridge",
+ORDER = ["symbolic", "arm", "obstacles", "scene", "vectors", "collision", "virtual_goal", "joints", "bridge", "reachability",
          "planner_params", "plans", "run_state", "corrected_step", "paper_step", "escapes", "postpass", "planner"]
 ON_TOP = {"viz", "widgets", "hardware", "lessons", "bench", "__main__"}
 

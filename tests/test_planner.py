@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import cylplan
+from cylplan.bench.scenes import thin_posts_scene
 from cylplan import PlannerParams, Status
 
 
@@ -372,11 +373,28 @@ def test_a_spent_time_budget_ends_the_plan_with_the_proven_path_so_far():
 
 
 def test_a_bridge_out_of_time_says_so_and_keeps_the_field_path():
+    # Thin posts the bare field (no escapes) stalls on in about a millisecond; the bridge needs some 25 ms of CPU.
+    scene = thin_posts_scene(215)
+    params = PlannerParams(max_escapes=0)
+    assert cylplan.plan(scene, params=params).bridge_poses > 0  # with time to spare, the bridge does get there
+    result = cylplan.plan(scene, params=params.replace(bridge_iterations=100_000, time_budget=0.008))
+    assert result.status is Status.TIME_LIMIT and "in the joint-space bridge" in result.message, result.message
+    assert result.bridge_poses == 0 and len(result.points) > 1 and cylplan.verify(result, scene).safe
+
+
+def test_a_scene_cut_in_two_ends_no_path_at_once_with_the_obstacles_that_cut_it():
+    # Four posts taller than the arm round the base: each quarter of q1 a closed room. The bridge used to search
+    # for 7 s of CPU (100,000 iterations) to end blocked; the proof (cylplan.reachability) takes a millisecond.
     scene = cylplan.Scene.example("paper-six-obstacles").replace(
         obstacles=[cylplan.Cylinder(x, y, 25, 900) for x, y in [(150, 0), (0, 150), (-150, 0), (0, -150)]])
-    result = cylplan.plan(scene, params=PlannerParams(bridge_iterations=100_000, time_budget=0.05))
-    assert result.status is Status.TIME_LIMIT and "in the joint-space bridge" in result.message, result.message
-    assert result.bridge_poses == 0 and cylplan.verify(result, scene).safe
+    result = cylplan.plan(scene, params=PlannerParams(bridge_iterations=100_000))
+    assert result.status is Status.NO_PATH and result.bridge_poses == 0, result.message
+    assert result.message.startswith("no path exists: no motion from the start to the goal keeps the margins "
+                                     "(F = 10, F_z = 10, F_ee = 5 mm)"), result.message
+    assert "obstacles 1 and 2 wall the start in" in result.message and "the field ended" in result.message
+    report = cylplan.verify(result, scene)
+    assert report.safe and report.status_agrees and len(result.points) > 1  # the field's path, kept
+    assert [e for _, e in result.events if "no path exists" in e]  # said once the field ended, with no search
 
 
 def test_a_cancelled_plan_ends_cancelled_and_safe():

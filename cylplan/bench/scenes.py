@@ -187,10 +187,11 @@ def low_goal_scene(seed: int, arm: Arm | None = None) -> Scene:
     raise SceneError("seed", seed, "gave no low-goal scene in 1000 tries: use another seed")
 
 
-#: The adversarial set's kinds, in turn by seed, and the statuses each must end with (every one within the budget).
+#: The adversarial set's kinds, in turn by seed, and the status each must end with (every one within the budget).
+#: Rings and walls cut the joint space in two: the planner proves it (``reachability``) rather than search.
 ADVERSARIAL_KINDS: Final = {
-    "ring": ("local_minimum", "arm_blocked", "no_virtual_goal", "time_limit"),  # posts all round the base
-    "wall": ("local_minimum", "arm_blocked", "no_virtual_goal", "time_limit"),  # a wall across q1's sector
+    "ring": ("no_path",),  # posts all round the base, taller than the arm rises
+    "wall": ("no_path",),  # a wall of posts across q1's sector
     "goal-in-margin": ("goal_blocked",),   # the arm at the goal 0.5 mm beside a post taller than the arm
     "boxed-start": ("start_blocked",),     # a post taller than the arm 0.5 mm beside the arm at the start
 }

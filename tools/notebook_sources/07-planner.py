@@ -6,7 +6,8 @@
 # 2. Scrub through the trace step by step: vectors, cone, events.
 # 3. Edit a scene and watch the path replan.
 # 4. Meet a local minimum (which the paper says cannot happen) and its escape.
-# 5. See what cylplan adds where the field alone is not enough: a bridge and a shortcut pass.
+# 5. See what cylplan adds where the field alone is not enough: a bridge and a shortcut pass,
+#    and a proof when no path exists at all.
 
 # %%
 import time
@@ -43,7 +44,8 @@ print("verify:", "clean" if cylplan.verify(result, scene).ok else "PROBLEMS")
 # default, ran out: you get the path found so far, every motion of it proven clear); **cancelled**
 # (the caller stopped it: `SceneEditor` does when you drag on); **goal_blocked** and
 # **start_blocked** (the arm at the goal, or boxed in at the start, lies closer to an obstacle than
-# the motion proof's `sweep_margin`: reported at once, without a search); and **collided** and
+# the motion proof's `sweep_margin`: reported at once, without a search); **no_path** (proven: no
+# motion from the start to the goal keeps the margins, see below); and **collided** and
 # **left_workspace**, which only the paper's own pipeline can return (its path runs through an
 # obstacle, or steps outside the joint limits; either way the path is kept for study). The
 # planner always ends with one of them.
@@ -160,6 +162,32 @@ for label, p in (("field alone", params.replace(escape=False)), ("cylplan", para
     r = cylplan.plan(far, params=p, seed=0)
     print(f"{label:>11}: {r.status.value}, bridge poses {r.bridge_poses},",
           "verify", "clean" if cylplan.verify(r, far).ok else "not clean")
+
+# %% [markdown]
+# ## When there is no way at all
+# A search can only fail to find a path: it cannot tell "none found" from "none exists", and
+# would search until its budget ran out. For this arm cylplan can tell. Raising the arm never
+# brings it nearer an obstacle (the arm only hits below a top plus F_z, the drop only below a
+# top plus F_ee), so if the start and goal are joined at all, they are joined with q2 at its
+# top, where only the taller obstacles remain, in the plane of q1 and q3. Four posts taller than
+# the arm round the base cut that plane into closed rooms, one between each two posts: the plan
+# ends **no_path** once the field is stuck, naming the posts that wall the start in
+# (`cylplan/reachability.py`). In the top view, the start's room lies between posts 1 and 2.
+
+# %% tags=["nbval-check-output"]
+import textwrap
+
+rooms = scene.replace(obstacles=[cylplan.Cylinder(x, y, 25, 900)
+                                 for x, y in [(150, 0), (0, 150), (-150, 0), (0, -150)]])
+walled = cylplan.plan(rooms, params=params, seed=0)
+print("status:", walled.status.value, "| bridge poses:", walled.bridge_poses,
+      "| verify:", "safe" if cylplan.verify(walled, rooms).safe else "PROBLEMS")
+print(textwrap.fill(walled.message, 95))
+
+# %%
+fig = Figure(figsize=(6.5, 6), layout='constrained')
+top_view(rooms, walled, ax=fig.subplots(), title="posts taller than the arm: the start's room has no way out")
+fig
 
 # %% [markdown]
 # ## And the paper's pipeline?
