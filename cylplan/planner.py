@@ -210,6 +210,9 @@ def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:
         made = postpass.shortcut(run)
         if made:
             run.event(f"shortcut pass: {made} straight line(s)")
+        cut = postpass.smooth(run)
+        if cut:
+            run.event(f"smoothing: {cut} corner(s) cut by proven chords")
         if run.budget.reason:
             run.event("shortcut pass cut short by the time budget")
     return status, message

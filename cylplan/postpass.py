@@ -5,7 +5,8 @@ the target), a joint-space RRT-Connect bridge (``bridge``) joins the path the
 field found to the goal, held to the same margins and motion proof
 (``bridge_to_goal``). A reached path is then shortened (``shortcut``): from
 each corner to the farthest later corner a straight line proven clear by the
-same tests as a field step replaces the field's way round.
+same tests as a field step replaces the field's way round; then each corner
+left is cut by a proven chord (``smooth``).
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ from .run_state import RunState, floats
 SHORTCUT_TOLERANCE: Final = 1.0
 #: Straight lines the shortcut pass may test on one path.
 MAX_SHORTCUT_TRIES: Final = 2000
+#: Chords the smoothing step may test on one path, and across one corner (each half as long as the one before).
+MAX_SMOOTHING_TRIES: Final = 400
+SMOOTHING_TRIES_PER_CORNER: Final = 2
 #: Random pairs tried when shortening a bridge in joint space (after a greedy pass).
 BRIDGE_SHORTCUT_TRIES: Final = 60
 #: mm: the bridge's poses lie alpha_far apart, clamped to this range.
@@ -98,6 +102,38 @@ def shortcut(run: RunState) -> int:
             a += 1
     run.points, run.q = out_points, out_poses
     return made
+
+
+def smooth(run: RunState) -> int:
+    """Cut the corners of a shortened path by proven chords; the number of corners cut.
+
+    Each corner b of the path (``corner_indices``), between corners a and c,
+    is replaced by the chord from the path point m points before it to the
+    one m points after it, m first as large as a and c allow and halved
+    until the chord is proven clear (``proven_line``, the same standard as a
+    field step), or too short to matter. A chord across a corner is shorter
+    than the two sides it replaces, so the path only shortens. The corners
+    are taken from the goal back, so that the indices before them stay valid.
+    """
+    if len(run.points) < 3:
+        return 0
+    corners = corner_indices(run.points, SHORTCUT_TOLERANCE)
+    cut, tries = 0, 0
+    for n in range(len(corners) - 2, 0, -1):
+        a, b, c = corners[n - 1], corners[n], corners[n + 1]
+        m = min(b - a, c - b, len(run.points) - 1 - b)  # a cut after this corner may have shortened the path
+        for _ in range(SMOOTHING_TRIES_PER_CORNER):
+            if m < 1 or tries >= MAX_SMOOTHING_TRIES or run.budget.spent():
+                break
+            tries += 1
+            line = proven_line(run, b - m, b + m)
+            if line is not None:
+                run.points = run.points[: b - m] + line[0] + run.points[b + m + 1:]
+                run.q = run.q[: b - m] + line[1] + run.q[b + m + 1:]
+                cut += 1
+                break
+            m //= 2
+    return cut
 
 
 def proven_line(run: RunState, i: int, j: int) -> tuple[list[Vec3], list[Joints]] | None:

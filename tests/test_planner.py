@@ -292,6 +292,32 @@ def test_shortcuts_on_hard_scenes_are_safe_and_never_longer():
         assert cylplan.verify(short, scene).ok == cylplan.verify(raw, scene).ok
 
 
+def test_the_smoothing_step_cuts_corners_only_shortens_and_every_chord_is_proven():
+    from cylplan import postpass
+    from cylplan.bench.metrics import path_length
+    from cylplan.planner import field_loop
+    from cylplan.run_state import RunState
+    cuts = 0
+    for seed in range(12):
+        scene = cylplan.random_scene(seed, hard=True)
+        run = RunState(scene, scene.arm, PlannerParams(), seed, True, None)
+        if field_loop(run)[0] is not Status.REACHED:
+            continue
+        postpass.shortcut(run)
+        before = path_length(np.array(run.points))
+        made = postpass.smooth(run)
+        cuts += made
+        points = np.array(run.points)
+        assert path_length(points) <= before + 1e-9
+        joints = np.zeros((len(points), 4))
+        joints[:, :3] = run.q
+        smoothed = cylplan.Plan(status=Status.REACHED, points=points, joints=joints)
+        assert cylplan.verify(smoothed, scene).ok, seed  # every chord is clear, inside W, joined end to end
+        if made:
+            assert path_length(points) < before
+    assert cuts > 0
+
+
 def test_completed_plans_are_deterministic_per_seed():
     scene = long_way_round_scene()
     first, again = cylplan.plan(scene, seed=5), cylplan.plan(scene, seed=5)

@@ -360,12 +360,21 @@ def four_posts(scene):
                                                                                   (0, -150)]])
 
 
-def test_a_replan_with_no_way_says_no_path_within_the_budget_and_shows_the_path_so_far():
-    scene = four_posts(cylplan.Scene.example("paper-six-obstacles"))
-    editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=0.01), background=False)
+def test_a_replan_out_of_time_says_no_path_within_the_budget_and_shows_the_path_so_far():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    slow = cylplan.PlannerParams(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000,
+                                 time_budget=0.01)
+    editor = W.SceneEditor(scene, params=slow, background=False)
     assert editor.result.status is cylplan.Status.TIME_LIMIT, editor.result.message
     assert "no path within 0.01 s" in editor.readout.value and len(editor.result.points) > 1
     assert cylplan.verify(editor.result, editor.scene).safe
+
+
+def test_a_replan_where_no_path_exists_says_so_and_shows_the_fields_path():
+    editor = W.SceneEditor(four_posts(cylplan.Scene.example("paper-six-obstacles")), background=False)
+    assert editor.result.status is cylplan.Status.NO_PATH, editor.result.message
+    assert "no path exists" in editor.readout.value and "wall the start in" in editor.readout.value
+    assert len(editor.result.points) > 1 and cylplan.verify(editor.result, editor.scene).safe
 
 
 def test_a_replan_that_takes_a_while_says_searching_and_a_quick_one_does_not():
@@ -392,7 +401,7 @@ def test_a_replan_that_takes_a_while_says_searching_and_a_quick_one_does_not():
 
 
 def test_a_new_drag_cancels_the_stale_replan_and_the_last_position_wins():
-    scene = four_posts(cylplan.Scene.example("paper-six-obstacles"))
+    scene = cylplan.Scene.example("paper-six-obstacles")
     editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=600.0), background=True)
     started = threading.Event()
     real_plan = editor._plan
@@ -401,17 +410,19 @@ def test_a_new_drag_cancels_the_stale_replan_and_the_last_position_wins():
         started.set()
         return real_plan(s)
 
-    assert editor.settle(600)  # the first, unsolvable, plan at 10 000 bridge iterations: it ends by itself
+    assert editor.settle(60)
+    quick = editor.params
     editor._plan = plan_slowly
-    editor.params = editor.params.replace(bridge_iterations=100_000)
-    editor.goal["y"].value = editor.goal["y"].value + 5.0  # a replan that would search for a long while
+    # Steps of 0.05 mm and no stall: a replan that would step for a long while (100,000 steps, 600 s of budget).
+    editor.params = quick.replace(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000)
+    editor.goal["y"].value = editor.goal["y"].value + 5.0
     assert started.wait(30)
-    editor.params = editor.params.replace(bridge_iterations=100)  # the positions that follow plan quickly
+    editor.params = quick  # the positions that follow plan quickly
     editor.goal["y"].value = editor.goal["y"].value + 5.0  # the user moves on: that replan is stale
     editor.goal["y"].value = editor.goal["y"].value + 5.0
     assert editor.settle(600)
     assert editor.cancelled >= 1 and editor.scene.goal[1] == pytest.approx(editor.goal["y"].value)
-    assert editor.result.status is not cylplan.Status.CANCELLED and "searching" not in editor.readout.value
+    assert editor.result.status is cylplan.Status.REACHED and "searching" not in editor.readout.value
 
 
 def test_a_replan_that_raises_leaves_the_editor_working():

@@ -183,8 +183,9 @@ class VectorExplorer(widgets.VBox):
 
 
 def _path_is_not_the_fields(result) -> bool:
-    """Did the shortcut pass or the bridge change the path after the field's steps?"""
-    return len(result.trace) > 0 and (result.bridge_poses > 0 or any("shortcut pass" in e for _, e in result.events))
+    """Did the shortcut pass, its smoothing or the bridge change the path after the field's steps?"""
+    return len(result.trace) > 0 and (result.bridge_poses > 0 or any(e.startswith(("shortcut pass", "smoothing"))
+                                                                      for _, e in result.events))
 
 
 class StepExplorer(widgets.VBox):
@@ -257,7 +258,8 @@ class SceneEditor(widgets.VBox):
     0.5 s, so that a drag through a spot with no way in answers at once: the
     readout says "searching…" while a replan runs longer than
     ``SEARCHING_AFTER``, then the result, or "no path within 0.2 s" with the
-    path found so far. ``params=PlannerParams()`` gives
+    path found so far; where no path exists (``Status.NO_PATH``, proven without
+    a search) it says so at once. ``params=PlannerParams()`` gives
     the library's budget.
     """
 
@@ -381,6 +383,9 @@ class SceneEditor(widgets.VBox):
         if r.status is Status.TIME_LIMIT:
             headline = (f"<b>no path within {self.params.time_budget:g} s</b> (of CPU): the path found so far is "
                         f"shown; move on, or plan this scene with a larger <code>time_budget</code>")
+        elif r.status is Status.NO_PATH:
+            headline = ("<b>no path exists</b> here: no motion from the start to the goal keeps the margins (the "
+                        "message says which obstacles wall the start in); the field's path is shown")
         else:
             headline = f"<b>{html.escape(r.status.value.replace('_', ' '))}</b>"
         self.readout.value = headline + table([("status", r.status.value), ("steps", r.steps),

@@ -130,7 +130,8 @@ fig
 # - **The shortcut pass.** The field's path bends round every obstacle it feels, and lifts and
 #   drops q2 step by step over the tops (the zig-zag of heights you may see with the pass off).
 #   Once a path is found, each of its corners is joined to the farthest later corner that a
-#   straight, proven-clear line can reach. `shortcut=False` keeps the field's own path.
+#   straight, proven-clear line can reach, and then each corner left is cut by a proven chord
+#   (the smoothing step). `shortcut=False` keeps the field's own path.
 # - **The bridge.** Where the field reaches a dead end with its escapes spent, or finds no
 #   virtual goal (a goal "the long way round" a wide q1 sector), a joint-space RRT-Connect
 #   joins the field's path to the goal. Joint motions between poses inside the limits stay in
