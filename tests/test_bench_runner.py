@@ -168,5 +168,5 @@ def test_the_run_reports_the_cpu_tail_and_judges_the_adversarial_set(tiny_run):
     assert tiny_run.checks["adversarial"] == {"scenes": 4, "wrong_status": [], "unsafe": []}
     named = {t["target"] for t in tiny_run.checks["targets"]}
     assert {"adversarial set: every plan ends with its kind's status, safe",
-            "corrected: CPU time p99 ≤ 50 ms on every set (adversarial aside)"} <= named
+            "corrected: CPU time p99 ≤ 50 ms on every set, the adversarial one included"} <= named
     assert "CPU median / p99 / max ms" in report.results_table(tiny_run.results)

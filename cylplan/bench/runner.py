@@ -345,10 +345,9 @@ def targets(results: list[dict], checks: dict, params: RunParams) -> list[dict]:
             + (", ".join(solved) if solved else "none"))
     budget_ms = PlannerParams().time_budget * 1e3
     tails = {s: by[("corrected", s)] for s in sets if by[("corrected", s)].get("cpu_p99_ms") is not None}
-    regular = {s: r for s, r in tails.items() if s != "adversarial"}
-    over = [f"{s} ({r['cpu_p99_ms']} ms)" for s, r in regular.items() if r["cpu_p99_ms"] > 50.0]
-    add("corrected: CPU time p99 ≤ 50 ms on every set (adversarial aside)", not over if regular else None,
-        "above on: " + ", ".join(over) if over else ", ".join(f"{s} {r['cpu_p99_ms']}" for s, r in regular.items()))
+    over = [f"{s} ({r['cpu_p99_ms']} ms)" for s, r in tails.items() if r["cpu_p99_ms"] > 50.0]
+    add("corrected: CPU time p99 ≤ 50 ms on every set, the adversarial one included", not over if tails else None,
+        "above on: " + ", ".join(over) if over else ", ".join(f"{s} {r['cpu_p99_ms']}" for s, r in tails.items()))
     worst = {s: r["cpu_max_ms"] for s, r in tails.items()}
     add(f"corrected: no plan takes more CPU than the budget ({budget_ms:g} ms), on any set",
         all(v <= budget_ms for v in worst.values()) if worst else None,
