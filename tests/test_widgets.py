@@ -477,3 +477,57 @@ def test_a_refusal_whose_rule_does_not_name_the_value_still_shows_it():
 
     said = describe(FieldError("obstacle 2 radius", -5.0, "must be > 0 mm"))
     assert said == "obstacle 2 radius must be > 0 mm (got -5.0 mm)", said
+
+
+def _view_across_the_arm_deg(explorer) -> float:
+    """Angle in top view between the camera's direction and the arm plane's normal (0: across it, 90: end-on)."""
+    q = np.append(explorer.scene.arm.ik(explorer.record().point), 0.0)
+    normal = ms.arm_plane_normal(explorer.scene.arm, q)[:2]
+    target = np.array(explorer.viewer.camera_target)  # y-up local frame: world (x, y, z) is (x, z, -y)
+    towards = np.array(explorer.viewer.camera_position[:2]) - np.array([target[0], -target[2]])
+    cosine = abs(float(normal @ towards)) / float(np.linalg.norm(towards))
+    return float(np.degrees(np.arccos(min(1.0, cosine))))
+
+
+def test_the_step_explorers_camera_follows_the_arm_round_unless_told_not_to():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    result = cylplan.plan(scene)
+    explorer = W.StepExplorer(scene, result)
+    explorer.step.value = explorer.step.max
+    assert _view_across_the_arm_deg(explorer) < 30  # it came round with the arm
+    still = W.StepExplorer(scene, result)
+    still.follow.value = False
+    still.step.value = still.step.max
+    assert _view_across_the_arm_deg(still) > 60  # the camera of step 1 sees the last step's arm nearly end-on
+
+
+def test_the_vector_explorer_opens_with_a_unit_attract_vector_over_120_px():
+    """Legible at the opening view: the camera frames P_h's arrows, so the unit attract vector is long on screen."""
+    explorer = W.VectorExplorer()
+    r = explorer.records["corrected"]
+    tip = r.point + explorer.controls["unit"].value * r.attract / np.linalg.norm(r.attract)
+    length = ms.on_screen_px(explorer.viewer.camera_position, explorer.viewer.camera_target, r.point, tip,
+                             explorer.viewer.height)
+    assert length >= 120, length
+
+
+def test_the_virtual_goal_explorer_reaches_disagree_in_one_labelled_click():
+    """What the prose promises is one click away: a goal whose line crosses the core between two samples."""
+    explorer = W.VirtualGoalExplorer(cylplan.Scene.example("paper-virtual-goal"))
+    names = [b.description for b in explorer.preset_buttons]
+    assert names[0] == "the scene's goal" and "the samples miss the core" in names
+    explorer.preset_buttons[names.index("the samples miss the core")].click()
+    verdicts = dict(explorer.verdicts())
+    assert verdicts["verdicts"].startswith("DISAGREE"), verdicts
+    assert explorer.case.leaves_exact and not explorer.case.leaves_printed
+    assert np.allclose(explorer.goal(), explorer.presets["the samples miss the core"])  # exactly, not snapped
+    explorer.preset_buttons[0].click()
+    assert np.allclose(explorer.goal(), explorer.scene.goal)
+
+
+def test_the_collision_explorer_shows_a_printed_p_c_under_the_floor_where_it_can_be_seen():
+    explorer = W.CollisionExplorer()
+    z = float(explorer.case.pc_printed[2])
+    assert z < 0  # the opening case: eq. (16) as printed puts P_C under the floor
+    label = next(l for l in explorer.viewer.labels if l["text"].startswith("printed P_C"))
+    assert f"{-z:.0f} mm under the floor" in label["text"] and label["position"][2] > 0

@@ -16,6 +16,7 @@ from .. import collision
 from .. import obstacles as obs
 from ..arm import Arm
 from ..planner import PlannerParams
+from .palette import mpl
 
 
 @dataclass
@@ -87,19 +88,19 @@ def collision_figure(k: CollisionCase, fig=None):
     x, y, radius, height = (float(v) for v in k.row)
     fig = fig or Figure(figsize=(11, 4.6), layout="constrained")
     top, side = fig.subplots(1, 2)
-    top.add_patch(Circle((x, y), radius, color="tab:red", alpha=0.5))
-    top.add_patch(Circle((x, y), radius + k.ee_margin, fill=False, ls="--", color="tab:red"))
+    top.add_patch(Circle((x, y), radius, color=mpl("obstacle"), alpha=0.5))
+    top.add_patch(Circle((x, y), radius + k.ee_margin, fill=False, ls="--", color=mpl("obstacle")))
     top.plot(*np.column_stack([k.p_h, k.p_g])[:2], "k-", lw=2, label="motion P_h→P_g")
-    top.plot(*k.p_h[:2], "o", color="tab:green", label="P_h")
-    top.plot(*k.p_g[:2], "o", color="tab:blue", label="P_g")
+    top.plot(*k.p_h[:2], "o", color=mpl("start"), label="P_h")
+    top.plot(*k.p_g[:2], "*", color=mpl("goal"), ms=11, label="P_g")
     direction = (k.p_g - k.p_h)[:2]
     heading = np.arctan2(direction[1], direction[0])
     reach = 1.1 * float(np.linalg.norm(direction))
     for sign in (-1, 1):
         a = heading + sign * k.gamma_h
         top.plot([k.p_h[0], k.p_h[0] + reach * np.cos(a)], [k.p_h[1], k.p_h[1] + reach * np.sin(a)],
-                 color="m", lw=1, ls=":", label="cone ±γ_h" if sign > 0 else None)
-    top.plot([k.p_h[0], k.p_ro[0]], [k.p_h[1], k.p_ro[1]], color="m", lw=1.2,
+                 color=mpl("printed"), lw=1, ls=":", label="cone ±γ_h" if sign > 0 else None)
+    top.plot([k.p_h[0], k.p_ro[0]], [k.p_h[1], k.p_ro[1]], color=mpl("printed"), lw=1.2,
              label="printed: 3-D angle to P_ro (z = 0) " + ("≤" if k.cone_printed else ">") + " γ_h")
     to_axis = np.array([x, y]) - k.p_h[:2]
     d = float(np.linalg.norm(to_axis))
@@ -110,13 +111,13 @@ def collision_figure(k: CollisionCase, fig=None):
             a = base + sign * half
             length = np.sqrt(d * d - (radius + k.ee_margin) ** 2)
             top.plot([k.p_h[0], k.p_h[0] + length * np.cos(a)], [k.p_h[1], k.p_h[1] + length * np.sin(a)],
-                     color="tab:cyan", lw=1.2, label="corrected: angular radius" if sign > 0 else None)
-    top.plot(*k.pc_printed[:2], "X", color="m", ms=9, label="printed P_C")
-    top.plot(*k.pc_corrected[:2], "o", mfc="white", mec="k", label="corrected P_C")
+                     color=mpl("corrected"), lw=1.2, label="corrected: angular radius" if sign > 0 else None)
+    top.plot(*k.pc_printed[:2], "X", color=mpl("printed"), ms=9, label="printed P_C")
+    top.plot(*k.pc_corrected[:2], "P", color=mpl("corrected"), ms=9, label="corrected P_C")
     if k.ee_hit:
-        top.plot(*k.entry[:2], "o", color="tab:cyan", ms=8, label="exact entry P_o")
+        top.plot(*k.entry[:2], "o", color=mpl("corrected"), ms=8, label="exact entry P_o")
         top.annotate("", xy=k.entry[:2] + 60 * k.normal[:2], xytext=k.entry[:2],
-                     arrowprops={"arrowstyle": "->", "color": "tab:cyan", "lw": 2})
+                     arrowprops={"arrowstyle": "->", "color": mpl("corrected"), "lw": 2})
     top.set_aspect("equal", adjustable="datalim")
     top.set_title("top view: the end effector's motion and the cones", fontsize=10)
     top.set_xlabel("x (mm)")
@@ -131,17 +132,17 @@ def collision_figure(k: CollisionCase, fig=None):
     reach = radius + k.arm_margins[0]
     if abs(offset) < reach:
         chord = np.sqrt(reach ** 2 - offset ** 2)
-        side.add_patch(Rectangle((s([x, y]) - chord, 0), 2 * chord, height + k.arm_margins[1], color="tab:red",
+        side.add_patch(Rectangle((s([x, y]) - chord, 0), 2 * chord, height + k.arm_margins[1], color=mpl("obstacle"),
                                  alpha=0.45, label="obstacle (grown by F) where the arm's plane cuts it"))
     else:
         side.text(0.02, 0.02, f"the obstacle is {abs(offset) - radius:.0f} mm beside the arm's plane",
                   transform=side.transAxes, fontsize=8)
-    side.plot([s(p_o2), s(p_rh)], [p_rh[2], p_rh[2]], color="tab:orange", lw=5, label="arm at z_h + a3")
-    side.plot([s(p_rh), s(p_h)], [p_rh[2], p_h[2]], color="tab:olive", lw=3, label="gripper drop")
-    side.plot([s(p_o2), s(p_rh)], [p_h[2], p_h[2]], color="m", lw=2, ls="--", label="printed eq. (20): z_h")
+    side.plot([s(p_o2), s(p_rh)], [p_rh[2], p_rh[2]], color=mpl("arm"), lw=5, label="arm at z_h + a3")
+    side.plot([s(p_rh), s(p_h)], [p_rh[2], p_h[2]], color=mpl("drop"), lw=3, label="gripper drop")
+    side.plot([s(p_o2), s(p_rh)], [p_h[2], p_h[2]], color=mpl("printed"), lw=2, ls="--", label="printed eq. (20): z_h")
     if k.escape:
         lift = k.escape[0]
-        side.plot([s(p_o2), s(p_rh)], [p_rh[2] + lift, p_rh[2] + lift], color="tab:green", lw=3, ls="-.",
+        side.plot([s(p_o2), s(p_rh)], [p_rh[2] + lift, p_rh[2] + lift], color=mpl("start"), lw=3, ls="-.",
                   label=f"after the q2 escape ({lift:+.0f} mm)")
     side.axvline(0, color="0.4", lw=4, label="column")
     side.set_xlim(-40, max(s(p_rh), s([x, y]) + radius) + 60)

@@ -16,6 +16,7 @@ from ..planner import PlannerParams, field_at, plan
 from ..units import to_degrees
 from ..verify import verify
 from .figures import draw_workspace_outline, top_view, vectors_figure
+from .palette import mpl
 
 
 def _zoom(ax, centre, half: float) -> None:
@@ -47,10 +48,10 @@ def step_figure(p_h=(-300.0, 300.0, 380.0), r=(-0.2, -1.0, 0.05), alpha: float =
     fig = Figure(figsize=(6, 5), layout="constrained")
     ax = fig.subplots()
     ax.plot(0, 0, "s", color="0.3", ms=10, label="column (base)")
-    ax.plot(*p_h[:2], "o", color="tab:green", ms=9, label="P_h")
-    ax.plot(*corrected[:2], "o", color="tab:cyan", ms=7, label=f"corrected P_h + α R/|R| ({alpha:g} mm on)")
-    ax.plot(*printed[:2], "X", color="m", ms=10, label="printed α R/|R|: next to the base")
-    ax.annotate("", xy=printed[:2], xytext=p_h[:2], arrowprops={"arrowstyle": "->", "color": "m", "ls": "--"})
+    ax.plot(*p_h[:2], "o", color=mpl("start"), ms=9, label="P_h")
+    ax.plot(*corrected[:2], "o", color=mpl("corrected"), ms=7, label=f"corrected P_h + α R/|R| ({alpha:g} mm on)")
+    ax.plot(*printed[:2], "X", color=mpl("printed"), ms=10, label="printed α R/|R|: next to the base")
+    ax.annotate("", xy=printed[:2], xytext=p_h[:2], arrowprops={"arrowstyle": "->", "color": mpl("printed"), "ls": "--"})
     ax.set_aspect("equal")
     ax.set_title("item 10: eq. (11) drops \"+ P_h\"", fontsize=10)
     ax.set_xlabel("x (mm)")
@@ -64,8 +65,8 @@ def kept_figure(gammas_deg, printed, corrected, total: int) -> Figure:
     fig = Figure(figsize=(6.5, 3.6), layout="constrained")
     ax = fig.subplots()
     x = np.arange(len(gammas_deg))
-    ax.bar(x - 0.2, printed, 0.4, color="m", label="printed eq. (22)")
-    ax.bar(x + 0.2, corrected, 0.4, color="tab:cyan", label="corrected (angular radius)")
+    ax.bar(x - 0.2, printed, 0.4, color=mpl("printed"), label="printed eq. (22)")
+    ax.bar(x + 0.2, corrected, 0.4, color=mpl("corrected"), label="corrected (angular radius)")
     ax.axhline(total, color="k", lw=1, ls="--", label=f"all {total} hit obstacles")
     ax.set_xticks(x, [f"γ_h = {g:g}°" for g in gammas_deg])
     ax.set_ylabel("obstacles kept")
@@ -79,7 +80,7 @@ def counts_figure(title: str, counts: dict, colours=None) -> Figure:
     fig = Figure(figsize=(6.5, 3.2), layout="constrained")
     ax = fig.subplots()
     names = list(counts)
-    ax.barh(names, [counts[n] for n in names], color=colours or ["m", "tab:orange", "tab:cyan"][: len(names)])
+    ax.barh(names, [counts[n] for n in names], color=colours or [mpl("printed"), mpl("attract"), mpl("corrected")][: len(names)])
     for i, n in enumerate(names):
         ax.text(counts[n], i, f" {counts[n]}", va="center", fontsize=9)
     ax.invert_yaxis()
@@ -97,12 +98,12 @@ def eq27_figure(scene, n_ds=(0.2, 0.35, 0.5, 0.65, 0.8)) -> Figure:
     ax.plot(*np.column_stack([p_h, p_g])[:2], "k-", lw=1.2, label="P_h→P_g")
     for k, n_d in enumerate(n_ds):
         printed, corrected = vg.moved_midpoint_paper(p_h, p_g, n_d), vg.moved_midpoint(p_h, p_g, n_d)
-        for m, colour in ((printed, "m"), (corrected, "tab:cyan")):
+        for m, colour in ((printed, mpl("printed")), (corrected, mpl("corrected"))):
             b = vg.boundary_point(arm, m, [m[0], m[1], 0.0])
             if b is not None:
                 ax.plot([m[0], b[0]], [m[1], b[1]], color=colour, lw=0.8, ls="--")
-        ax.plot(*printed[:2], "X", color="m", ms=8, label="printed m = (X_h + X_g)·n_d" if k == 0 else None)
-        ax.plot(*corrected[:2], "P", color="tab:cyan", ms=8, label="corrected m = X_h + n_d (X_g − X_h)" if k == 0 else None)
+        ax.plot(*printed[:2], "X", color=mpl("printed"), ms=8, label="printed m = (X_h + X_g)·n_d" if k == 0 else None)
+        ax.plot(*corrected[:2], "P", color=mpl("corrected"), ms=8, label="corrected m = X_h + n_d (X_g − X_h)" if k == 0 else None)
     ax.plot(0, 0, "s", color="0.3", ms=8, label="base")
     ax.set_aspect("equal")
     ax.set_title("item 25: printed eq. (27) gives one search line (dashed)", fontsize=10)
@@ -117,14 +118,14 @@ def drift_figure(arm, points, title: str = "") -> Figure:
     fig = Figure(figsize=(11, 3.8), layout="constrained")
     left, right = fig.subplots(1, 2)
     left.plot(to_degrees(exact[:, 0]), label="exact IK")
-    left.plot(to_degrees(paper[:, 0]), "--", color="m", label="eq. (28)-(30)")
+    left.plot(to_degrees(paper[:, 0]), "--", color=mpl("printed"), label="eq. (28)-(30)")
     left.set_xlabel("path point")
     left.set_ylabel("q1 (deg)")
     left.legend(fontsize=8)
     left.set_title("item 26: q1 drifts", fontsize=10)
     landed = arm.fk(paper)
     right.plot(points[:, 0], points[:, 1], "k-", label="the planned path")
-    right.plot(landed[:, 0], landed[:, 1], "--", color="m", label="where eq. (28)-(30) puts the end effector")
+    right.plot(landed[:, 0], landed[:, 1], "--", color=mpl("printed"), label="where eq. (28)-(30) puts the end effector")
     right.set_aspect("equal", adjustable="datalim")
     right.set_xlabel("x (mm)")
     right.set_ylabel("y (mm)")
@@ -141,7 +142,7 @@ def two_plans_figure(scene, left_plan, right_plan, left_title: str, right_title:
         report = verify(p, scene)
         if report.first_collision is not None:
             point = p.points[report.first_collision]
-            ax.plot(*point[:2], "o", ms=14, mfc="none", mec="m", mew=2.5, label="first collision")
+            ax.plot(*point[:2], "o", ms=14, mfc="none", mec=mpl("printed"), mew=2.5, label="first collision")
             ax.legend(loc="best", fontsize=8)
     return fig
 

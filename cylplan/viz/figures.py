@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..units import to_degrees
+from .palette import mpl
 
 
 _drawn: dict = {}  #: id(figure) -> its last PNG, while the figure is unchanged (one drawing for PNG and HTML)
@@ -163,14 +164,14 @@ def top_view(scene, plan=None, ax=None, title: str | None = None):
     ax = _axes(ax)
     draw_workspace_outline(ax, scene.arm)
     for i, c in enumerate(scene.obstacles):
-        ax.add_patch(patches.Circle((c.x, c.y), c.radius, color="tab:red", alpha=0.45))
+        ax.add_patch(patches.Circle((c.x, c.y), c.radius, color=mpl("obstacle"), alpha=0.45))
         ax.annotate(f"{i}\nH={c.height:.0f}", (c.x, c.y), ha="center", va="center", fontsize=7)
-    ax.plot(*scene.start[:2], "o", color="tab:green", label="start")
-    ax.plot(*scene.goal[:2], "*", color="tab:blue", ms=12, label="goal")
+    ax.plot(*scene.start[:2], "o", color=mpl("start"), label="start")
+    ax.plot(*scene.goal[:2], "*", color=mpl("goal"), ms=12, label="goal")
     if plan is not None:
-        ax.plot(plan.points[:, 0], plan.points[:, 1], color="k", lw=1.5, label=f"path ({plan.status.value})")
+        ax.plot(plan.points[:, 0], plan.points[:, 1], color=mpl("path"), lw=2.5, label=f"path ({plan.status.value})")
         for k, v in enumerate(plan.virtual_goals):
-            ax.plot(v[0], v[1], "D", color="tab:purple", label="virtual goal" if k == 0 else None)
+            ax.plot(v[0], v[1], "D", color=mpl("virtual_goal"), label="virtual goal" if k == 0 else None)
     ax.plot(0, 0, "s", color="0.3", label="column")
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
@@ -200,7 +201,7 @@ def workspace_figure(arm, fig=None, samples: int = 20_000, seed: int = 0):
     fig = fig or Figure(figsize=(11, 5))
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     for curve in paper_workspace_curves(arm):
-        ax3.plot(curve[:, 0], curve[:, 1], curve[:, 2], color="tab:blue", lw=1)
+        ax3.plot(curve[:, 0], curve[:, 1], curve[:, 2], color=mpl("workspace"), lw=1)
     ax3.set_title("Fig. (2) as the paper draws it", fontsize=10)
     ax3.set_xlabel("x (mm)")
     ax3.set_ylabel("y (mm)")
@@ -211,7 +212,7 @@ def workspace_figure(arm, fig=None, samples: int = 20_000, seed: int = 0):
     points = np.column_stack([rng.uniform(-b.r_outer, b.r_outer, samples), rng.uniform(-b.r_outer, b.r_outer, samples),
                               np.full(samples, 0.5 * (b.z_min + b.z_max))])
     inside = arm.in_workspace(points)
-    ax.scatter(points[inside, 0], points[inside, 1], s=1, color="tab:green", label="in W (exact test)")
+    ax.scatter(points[inside, 0], points[inside, 1], s=1, color=mpl("corrected"), label="in W (exact test)")
     ax.scatter(points[~inside, 0], points[~inside, 1], s=1, color="0.85", label="outside W")
     draw_workspace_outline(ax, arm)
     ax.set_aspect("equal")
@@ -229,11 +230,11 @@ def heights_figure(scene, plan, ax=None):
     ax.plot(s, plan.points[:, 2], label="end effector z_h")
     ax.plot(s, plan.points[:, 2] + scene.arm.a3, label="arm z_rh = z_h + a3")
     for i, c in enumerate(scene.obstacles):
-        ax.axhline(c.height, color="tab:red", lw=0.6, alpha=0.5)
-        ax.annotate(f"H{i}", (s[-1], c.height), fontsize=7, color="tab:red")
+        ax.axhline(c.height, color=mpl("obstacle"), lw=0.6, alpha=0.5)
+        ax.annotate(f"H{i}", (s[-1], c.height), fontsize=7, color=mpl("obstacle"))
     ax.set_xlabel("path length (mm)")
     ax.set_ylabel("height (mm)")
-    ax.set_title("heights along the path (red: obstacle tops)")
+    ax.set_title("heights along the path (red lines: obstacle tops H0, H1, …)")
     ax.legend(fontsize=8)
     return ax
 
@@ -254,13 +255,13 @@ def joints_figure(plan, fig=None):
 
 
 def vectors_figure(scene, record, ax=None, scale: float = 60.0):
-    """Top view of one planner step: attract (green), repels (red), resultant (black)."""
+    """Top view of one planner step: attract (orange), repels (wine), resultant (indigo), as in the 3-D views."""
     ax = _axes(ax)
     top_view(scene, None, ax=ax, title=f"step {record.index}: alpha = {record.alpha:g} mm")
     p = record.point
-    arrows = [(record.attract, "tab:green", "attract")]
-    arrows += [(v, "tab:red", f"repel {i}") for i, v in record.repels]
-    arrows.append((record.resultant, "k", "resultant"))
+    arrows = [(record.attract, mpl("attract"), "attract")]
+    arrows += [(v, mpl("repel"), f"repel {i}") for i, v in record.repels]
+    arrows.append((record.resultant, mpl("resultant"), "resultant"))
     for v, colour, label in arrows:
         n = float(np.linalg.norm(v[:2]))
         if n > 1e-12:

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import virtual_goal as vg
+from ..errors import CylplanError
 from ..planner import PlannerParams
+from .palette import mpl
 
 
 @dataclass
@@ -51,6 +53,46 @@ def core_interval(arm, p_h, p_g) -> tuple[float, float] | None:
     root = np.sqrt(disc)
     t_in, t_out = max((-qb - root) / qa, 0.0), min((-qb + root) / qa, 1.0)
     return (float(t_in), float(t_out)) if t_in < t_out else None
+
+
+#: Nearest grid goals tried for a preset before it is left out.
+MAX_PRESET_TRIES = 20
+
+
+def preset_goals(scene) -> dict[str, np.ndarray]:
+    """Goals that show the explorer's cases, nearest the scene's own at its height (whole millimetres).
+
+    "through the core": the line P_h→P_g crosses the core and the paper's
+    samples see it; "the samples miss the core": the line crosses it, but
+    between two of the 11 samples (the printed and exact verdicts disagree,
+    errata item 22). Found on a grid of goals in W, tested with the exact
+    ``core_interval`` and the paper's ``leaves_workspace_paper``; a case the
+    scene's start cannot show is left out.
+    """
+    arm, start, goal = scene.arm, np.asarray(scene.start, dtype=float), np.asarray(scene.goal, dtype=float)
+    b = arm.workspace_bounds()
+    radius, angle = np.meshgrid(np.arange(np.ceil(b.r_inner) + 5.0, b.r_outer, 10.0),
+                                np.linspace(*arm.q1_limits, 181) + np.pi / 2)  # q1 = 0 points along +y
+    candidates = np.round(np.column_stack([(radius * np.cos(angle)).ravel(), (radius * np.sin(angle)).ravel(),
+                                           np.full(radius.size, goal[2])]))
+    candidates = candidates[arm.in_workspace(candidates)]
+    d = candidates[:, :2] - start[:2]
+    t = np.clip(-(d @ start[:2]) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+    nearest = np.hypot(*(start[:2] + t[:, None] * d).T)
+    crosses = nearest < b.r_inner  # the exact test: the segment's closest approach to the axis
+    samples = start[None, None, :2] + np.linspace(0.0, 1.0, 11)[None, :, None] * d[:, None, :]
+    seen = (np.hypot(samples[..., 0], samples[..., 1]) < b.r_inner).any(axis=1)  # the paper's 11 samples
+    found: dict[str, np.ndarray] = {}
+    for kind, mask in (("through the core", crosses & seen), ("the samples miss the core", crosses & ~seen)):
+        pick = candidates[mask]
+        for k in np.argsort(np.linalg.norm(pick - goal, axis=1))[:MAX_PRESET_TRIES]:
+            try:
+                scene.replace(goal=tuple(pick[k]))  # a goal the scene's own rules accept (not in an obstacle)
+            except CylplanError:
+                continue
+            found[kind] = pick[k]
+            break
+    return {"the scene's goal": goal, **found}
 
 
 def goal_case(scene, p_g, n_d: float = 0.3, params: PlannerParams | None = None, seed: int = 0) -> GoalCase:
@@ -96,24 +138,24 @@ def goal_figure(scene, k: GoalCase, fig=None):
     draw_workspace_outline(ax, arm)
     ax.add_patch(Circle((0, 0), arm.workspace_bounds().r_inner, color="0.5", alpha=0.35, label="core r < r_inner"))
     for c in scene.obstacles:
-        ax.add_patch(Circle((c.x, c.y), c.radius, color="tab:red", alpha=0.4))
+        ax.add_patch(Circle((c.x, c.y), c.radius, color=mpl("obstacle"), alpha=0.4))
     ax.plot(*np.column_stack([k.p_h, k.p_g])[:2], "k-", lw=1.5, label="P_h→P_g")
     if k.core_interval:
         t = np.array(k.core_interval)
         seg = k.p_h[None, :2] + t[:, None] * (k.p_g - k.p_h)[None, :2]
-        ax.plot(seg[:, 0], seg[:, 1], color="m", lw=4, label="inside the core (exact)")
+        ax.plot(seg[:, 0], seg[:, 1], color=mpl("corrected"), lw=4, label="inside the core (exact)")
     ax.plot(*k.samples[~k.samples_in_core, :2].T, "o", mfc="white", mec="k", ms=5, label="paper's samples")
     if k.samples_in_core.any():
-        ax.plot(*k.samples[k.samples_in_core, :2].T, "o", color="m", ms=6, label="samples in the core")
+        ax.plot(*k.samples[k.samples_in_core, :2].T, "o", color=mpl("printed"), ms=6, label="samples in the core")
     for i, (m, end) in enumerate(k.search_lines):
-        ax.plot([m[0], end[0]], [m[1], end[1]], color="tab:purple", lw=1, ls="--",
+        ax.plot([m[0], end[0]], [m[1], end[1]], color=mpl("virtual_goal"), lw=1, ls="--",
                 label="search lines m→B" if i == 0 else None)
     if k.v_g is not None:
-        ax.plot(*k.v_g[:2], "D", color="tab:purple", ms=9, label="V_g")
-    ax.plot(*k.moved_printed[:2], "X", color="m", ms=9, label="eq. (27) printed")
-    ax.plot(*k.moved_corrected[:2], "P", color="tab:cyan", ms=9, label="eq. (27) corrected")
-    ax.plot(*k.p_h[:2], "o", color="tab:green", ms=8)
-    ax.plot(*k.p_g[:2], "*", color="tab:blue", ms=13)
+        ax.plot(*k.v_g[:2], "D", color=mpl("virtual_goal"), ms=9, label="V_g")
+    ax.plot(*k.moved_printed[:2], "X", color=mpl("printed"), ms=9, label="eq. (27) printed")
+    ax.plot(*k.moved_corrected[:2], "P", color=mpl("corrected"), ms=9, label="eq. (27) corrected")
+    ax.plot(*k.p_h[:2], "o", color=mpl("start"), ms=8)
+    ax.plot(*k.p_g[:2], "*", color=mpl("goal"), ms=13)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")

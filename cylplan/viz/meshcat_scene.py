@@ -20,14 +20,11 @@ from meshcat.commands import Delete, SetAnimation, SetObject, SetProperty, SetTr
 from meshcat.path import Path
 
 from ..units import mm_to_m
+from . import palette
 
 ROOT = "/cylplan"
-COLOURS = {
-    "column": 0x7f7f7f, "carriage": 0x1f77b4, "arm": 0xff7f0e, "drop": 0xbcbd22, "gripper": 0x2f2f2f,
-    "obstacle": 0xd62728, "start": 0x2ca02c, "goal": 0x1f3fff, "virtual_goal": 0x9467bd, "path": 0x111111,
-    "workspace": 0x8c8c8c, "attract": 0x2ca02c, "repel": 0xc51b8a, "resultant": 0x111111, "step": 0x17becf,
-    "floor": 0xe4e4e4, "floor_grid": 0xb4b4b4, "contact": 0xff00ff, "exact": 0x00a0a0, "field_path": 0xa6a6a6,
-}
+#: The palette (``palette.COLOURS``): the same colour for the same thing in every view.
+COLOURS = palette.COLOURS
 #: What each colour means, for the legends (CSS colours).
 LEGEND = {
     "obstacle": "obstacle", "start": "start", "goal": "goal", "virtual_goal": "virtual goal V_g",
@@ -176,7 +173,7 @@ def _marker_points(scene, virtual_goals) -> list[tuple[str, np.ndarray, str]]:
 
 
 def marker_commands(scene, virtual_goals=()) -> list:
-    """Spheres on posts at the start (green), the goal (blue) and each virtual goal (purple)."""
+    """Spheres on posts at the start (green), the goal (blue) and each virtual goal (purple): ``palette``."""
     commands = [Delete(_path(ROOT, "markers"))]
     for name, point, colour in _marker_points(scene, virtual_goals):
         commands += point_marker_commands(name, point, COLOURS[colour], MARKER_RADIUS)
@@ -491,6 +488,28 @@ def camera_for(scene, q, aspect: float = ASPECT, elevation_deg: float = ELEVATIO
     return _m(target + distance * back), _m(target)
 
 
+def on_screen_px(position_m, target_local, a_mm, b_mm, height_px: float) -> float:
+    """Pixels between world points a and b (mm) in a view ``height_px`` tall, the camera at ``position_m``
+    (world metres) looking at ``target_local`` (``camera_target_local``'s frame), as three.js projects them.
+
+    three.js keeps the vertical field of view (``VERTICAL_FOV_DEG``) whatever the view's width, so the
+    scale in pixels is height_px / (2 tan(fov/2)) per unit of distance over depth.
+    """
+    x, y, z = (float(v) for v in target_local)
+    target, camera = np.array([x, -z, y]), np.asarray(position_m, dtype=float)
+    ahead = (target - camera) / np.linalg.norm(target - camera)
+    right = np.cross(ahead, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, ahead)
+    scale = 0.5 * height_px / np.tan(np.radians(VERTICAL_FOV_DEG) / 2)
+
+    def projected(p_mm):
+        v = _m(np.asarray(p_mm, dtype=float)) - camera
+        return np.array([v @ right, v @ up]) * scale / (v @ ahead)
+
+    return float(np.linalg.norm(projected(b_mm) - projected(a_mm)))
+
+
 def camera_target_local(target_m) -> list:
     """The orbit target in the camera's y-up frame (world (x, y, z) is (x, z, −y) there)."""
     x, y, z = (float(v) for v in target_m)
@@ -511,7 +530,7 @@ def camera_commands(position_m) -> list:
 # ------------------------------------------------------------ labels, legend
 def obstacle_labels(scene) -> list[dict]:
     """An index label above each obstacle (meshcat has no text: the viewer draws these as an HTML overlay)."""
-    return [label(str(i), [c.x, c.y, c.height + 25.0], "#d62728") for i, c in enumerate(scene.obstacles)]
+    return [label(str(i), [c.x, c.y, c.height + 25.0], css(COLOURS["obstacle"])) for i, c in enumerate(scene.obstacles)]
 
 
 def label(text: str, point_mm, colour: str = "#111") -> dict:
@@ -519,8 +538,7 @@ def label(text: str, point_mm, colour: str = "#111") -> dict:
     return {"text": text, "position": [float(v) for v in _m(np.asarray(point_mm, dtype=float))], "colour": colour}
 
 
-def css(colour: int) -> str:
-    return f"#{colour:06x}"
+css = palette.css
 
 
 def legend(*keys) -> list[list[str]]:

@@ -47,6 +47,7 @@ class Viewer(anywidget.AnyWidget):
         self._arrows: dict = {}  #: name -> (colour, radius, on_top) of each arrow drawn
         self._said: dict = {}  #: the parts of ``description``: scene, pose, paths, step
         self._step_words = ""
+        self.camera_position: list | None = None  #: world metres of the camera this view last placed, if any
         self.sent_commands = 0
         self.on_msg(self._on_message)
         if scene is not None:
@@ -85,6 +86,7 @@ class Viewer(anywidget.AnyWidget):
                 q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(scene.arm.ik(scene.start), 0.0)
             position, target = ms.camera_for(scene, q, elevation_deg=elevation_deg, points=focus)
             self.camera_target = ms.camera_target_local(target)
+            self.camera_position = [float(v) for v in position]
         self._arrows = {}
         commands = [ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=False)
         self.apply(commands + (ms.camera_commands(position) if reframe else []))
@@ -156,20 +158,20 @@ class Viewer(anywidget.AnyWidget):
         self.legend = self._legend_scene + self._legend_vectors
 
     def show_pipelines(self, scene, corrected, paper, first_collision: int | None) -> None:
-        """The corrected path (dark) and the paper pipeline's path (magenta) in one view.
+        """The corrected path (black) and the paper pipeline's path (the printed colour) in one view.
 
         The arm stands at the paper path's first colliding joint set, which a
         sphere and a label mark, so the collision is seen, not only read.
         """
         q = paper.joints[first_collision] if first_collision is not None else None
         self.show_scene(scene, corrected, q=q, reframe=True, elevation_deg=50.0)  # paths read best from above
-        commands = ms.path_commands(paper.points, name="paper_path", colour=ms.COLOURS["contact"])
+        commands = ms.path_commands(paper.points, name="paper_path", colour=ms.COLOURS["printed"])
         labels = ms.obstacle_labels(scene)
         if first_collision is not None:
             p = paper.points[first_collision]
-            commands += ms.point_marker_commands("first_collision", p, ms.COLOURS["contact"], 26.0)
+            commands += ms.point_marker_commands("first_collision", p, ms.COLOURS["printed"], 26.0)
             labels.append(ms.label(f"paper: first collision, set {first_collision}", np.asarray(p) + [0.0, 0.0, 45.0],
-                                   ms.css(ms.COLOURS["contact"])))
+                                   ms.css(ms.COLOURS["printed"])))
         self.apply(commands)
         self.labels = labels
         self.say(path=words.path_words(corrected.points, "The corrected path (reached, verified clean)"),
@@ -178,8 +180,15 @@ class Viewer(anywidget.AnyWidget):
                      if first_collision is not None else ""))
         self._legend_scene = ms.legend("obstacle", "start", "goal") + [
             ["corrected path (reached, verified clean)", ms.css(ms.COLOURS["path"])],
-            ["paper's path; its first collision", ms.css(ms.COLOURS["contact"])]]
+            ["paper's path; its first collision", ms.css(ms.COLOURS["printed"])]]
         self.legend = self._legend_scene
+
+    def face_arm(self, q) -> None:
+        """Move the camera round to look across the arm's plane at q, the whole scene in view (``camera_for``)."""
+        position, target = ms.camera_for(self._scene(), q)
+        self.camera_target = ms.camera_target_local(target)
+        self.camera_position = [float(v) for v in position]
+        self.apply(ms.camera_commands(position))
 
     def pose(self, q) -> None:
         """Move the arm to joints q = [q1 rad, q2 mm, q3 mm(, q4 rad)]."""

@@ -38,14 +38,27 @@ def _verdict(hit: bool) -> str:
     return "HIT" if hit else "clear"
 
 
+def printed_in_view(p_c) -> np.ndarray:
+    """Where the view shows the printed P_C: itself, or straight above it on the floor when it lies under it."""
+    p_c = np.asarray(p_c, dtype=float)
+    return np.array([p_c[0], p_c[1], max(float(p_c[2]), 0.0)])
+
+
+def printed_pc_words(p_c) -> str:
+    """The printed P_C's label: where it is, when that is out of sight under the floor."""
+    z = float(np.asarray(p_c, dtype=float)[2])
+    return "printed P_C" if z >= 0.0 else f"printed P_C: {-z:.0f} mm under the floor, below here"
+
+
 class CollisionExplorer(widgets.VBox):
     """Move the motion P_h→P_g and one cylinder; see every test of §4 in 3-D and in two plane views.
 
     3-D: the obstacle and (translucent) the obstacle grown by F_ee; the motion
     P_h→P_g; the exact entry point with its outward normal; the printed P_C
     (off the line) and the corrected one (on it); the arm at P_h, with the
-    height eq. (20) looks at (z_h, magenta) under the arm's real height
-    z_h + a3; and, when the arm hits, the q2 escape (green). The images below
+    height eq. (20) looks at (z_h, the printed colour) under the arm's real
+    height z_h + a3; and, when the arm hits, the q2 escape (green). Colours are
+    ``palette``'s: printed dark orange, corrected steel blue. The images below
     draw the top view with both cones and the arm's vertical plane.
     """
 
@@ -145,7 +158,7 @@ class CollisionExplorer(widgets.VBox):
         commands += ms.floor_commands(self.arm.workspace_bounds().r_outer + 60.0)
         if self.viewer.scene is None:  # frame the motion, the arm and the obstacle, not all of W
             focus = np.array([k.p_h, k.p_g, *k.body, [x - radius, y - radius, 0.0], [x + radius, y + radius, height],
-                              [0.0, 0.0, 0.0]])
+                              [0.0, 0.0, 0.0], printed_in_view(k.pc_printed)])
             focus = np.concatenate([focus - 120.0, focus + 120.0])
             position, target = ms.camera_for(layout, k.q, elevation_deg=25.0, points=focus)
             commands += ms.camera_commands(position)
@@ -156,27 +169,30 @@ class CollisionExplorer(widgets.VBox):
         commands += ms.marker_commands(layout)
         commands += ms.arm_commands(self.arm) + ms.arm_pose_commands(self.arm, k.q)
         commands += ms.segment_commands("motion", k.p_h, k.p_g, ms.COLOURS["path"], 3.5, on_top=True)
-        commands += ms.point_marker_commands("pc_printed", k.pc_printed, ms.COLOURS["contact"], 11.0)
-        commands += ms.point_marker_commands("pc_corrected", k.pc_corrected, 0xffffff, 9.0)
+        commands += ms.point_marker_commands("pc_printed", printed_in_view(k.pc_printed), ms.COLOURS["printed"], 11.0)
+        commands += ms.point_marker_commands("pc_corrected", k.pc_corrected, ms.COLOURS["corrected"], 9.0)
         commands += ms.point_marker_commands("p_ro", k.p_ro, 0x333333, 9.0)
         p_o2, p_rh, _ = k.body
         printed_bar = np.array([[p_o2[0], p_o2[1], k.p_h[2]], [p_rh[0], p_rh[1], k.p_h[2]]])
-        commands += ms.segment_commands("printed_arm_height", *printed_bar, ms.COLOURS["contact"], 5.0, on_top=True)
-        labels = [ms.label("0", [x, y, height + 30.0], "#d62728"),
-                  ms.label("printed P_C", k.pc_printed + [0, 0, 20], "#c000c0"),
-                  ms.label("eq. (20) looks at z_h", 0.3 * printed_bar[0] + 0.7 * printed_bar[1] - [0, 0, 15], "#c000c0")]
+        commands += ms.segment_commands("printed_arm_height", *printed_bar, ms.COLOURS["printed"], 5.0, on_top=True)
+        printed, corrected = ms.css(ms.COLOURS["printed"]), ms.css(ms.COLOURS["corrected"])
+        labels = [ms.label("0", [x, y, height + 30.0], ms.css(ms.COLOURS["obstacle"])),
+                  ms.label(printed_pc_words(k.pc_printed), printed_in_view(k.pc_printed) + [0, 0, 20], printed),
+                  ms.label("corrected P_C", k.pc_corrected - [0, 0, 25], corrected),
+                  ms.label("eq. (20) looks at z_h", 0.3 * printed_bar[0] + 0.7 * printed_bar[1] - [0, 0, 15], printed)]
         if k.ee_hit:
-            commands += ms.point_marker_commands("entry", k.entry, ms.COLOURS["exact"], 11.0)
-            labels.append(ms.label("exact entry P_o", k.entry + [0, 0, 25], "#007070"))
+            commands += ms.point_marker_commands("entry", k.entry, ms.COLOURS["corrected"], 11.0)
+            labels.append(ms.label("exact entry P_o", k.entry + [0, 0, 25], corrected))
         else:
             commands.append(ms.delete_marker_command("entry"))
         vectors = [ms.delete_vector_command()]
         if k.ee_hit:
-            vectors += ms.arrow_commands("normal", k.entry, k.normal, ms.COLOURS["exact"], 110.0, shaft_radius_mm=5.0)
+            vectors += ms.arrow_commands("normal", k.entry, k.normal, ms.COLOURS["corrected"], 110.0, shaft_radius_mm=5.0)
         if k.escape:
             lift = np.array([0.0, 0.0, k.escape[0]])
             commands += ms.segment_commands("escape", p_o2 + lift, p_rh + lift, ms.COLOURS["start"], 9.0)
-            labels.append(ms.label(f"q2 escape {k.escape[0]:+.0f} mm", p_rh + lift + [0, 0, 25], "#1a7f1a"))
+            labels.append(ms.label(f"q2 escape {k.escape[0]:+.0f} mm", p_rh + lift + [0, 0, 25],
+                                   ms.css(ms.COLOURS["start"])))
         commands += vectors + [ms.vectors_visible_command(self.show_vectors.value)]
         self.viewer.scene = layout
         self.viewer.apply(commands)
@@ -186,10 +202,10 @@ class CollisionExplorer(widgets.VBox):
                               f"{words.point(k.p_g)}: " + ("it enters the grown obstacle at "
                                                           f"{words.point(k.entry)}." if k.ee_hit else "it misses it."),
                         pose=words.pose_words(self.arm, k.q))
-        self.viewer.legend = [["obstacle, and grown by F_ee", "#d62728"], ["motion P_h→P_g", "#111111"],
-                              ["exact entry and normal", ms.css(ms.COLOURS["exact"])],
-                              ["printed P_C, printed arm height", ms.css(ms.COLOURS["contact"])],
-                              ["corrected P_C (on the line)", "#ffffff"], ["q2 escape", ms.css(ms.COLOURS["start"])]]
+        self.viewer.legend = [["obstacle, and grown by F_ee", ms.css(ms.COLOURS["obstacle"])],
+                              ["motion P_h→P_g", ms.css(ms.COLOURS["path"])],
+                              ["corrected: P_C on the line, exact entry and normal", corrected],
+                              ["printed: P_C, the arm's height", printed], ["q2 escape", ms.css(ms.COLOURS["start"])]]
 
     def figure(self):
         """The top view and the arm-plane view of the current case, as a matplotlib ``Figure``."""

@@ -101,6 +101,10 @@ def turn_deg(record) -> float:
     return float(np.degrees(np.arccos(np.clip(a @ res, -1, 1))))
 
 
+#: How many units of the attract vector round P_h VectorExplorer's opening view frames.
+FRAME_UNITS = 1.2
+
+
 class VectorExplorer(widgets.VBox):
     """Move the end effector, the goal and one obstacle; see attract, repel and resultant (eq. 6–12).
 
@@ -157,10 +161,12 @@ class VectorExplorer(widgets.VBox):
         self.records = {mode: field_at(scene, scene.start, params=PlannerParams(mode=mode, rho=rho))
                         for mode in ("corrected", "paper")}
         shown = self.records[self.mode.value]
-        if self.viewer.scene is None:  # the field is horizontal: frame P_h, P_g and the obstacle from high up
+        if self.viewer.scene is None:  # the field is horizontal: frame P_h's arrows and the obstacle from high up
             c = scene.obstacles[0]
-            reach = 1.6 * self.controls["unit"].value  # room for the arrows around P_h
-            focus = np.array([scene.start - reach, scene.start + reach, scene.goal,
+            # The arrows, not the whole scene: the unit attract vector is then over 120 px long at the opening view
+            # (the goal may lie outside it; the attract arrow points at it and the readout names it).
+            reach = FRAME_UNITS * self.controls["unit"].value
+            focus = np.array([scene.start - reach, scene.start + reach,
                               [c.x - c.radius, c.y - c.radius, 0.0], [c.x + c.radius, c.y + c.radius, c.height]])
             self.viewer.show_scene(scene, workspace=False, reframe=True, elevation_deg=60.0, focus=focus)
         elif not self.viewer.update_scene(scene):
@@ -192,6 +198,9 @@ class StepExplorer(widgets.VBox):
     """Scrub through a plan's trace: the arm, the vectors and the events of each step (§6).
 
     The slider counts steps as the planner does, from 1: slider k shows step k.
+    With "camera follows the arm" on (the default) the camera comes round to
+    look across the arm's plane whenever q1 has turned more than
+    ``FOLLOW_AFTER_DEG`` since it last did, so the arm is never seen end-on.
     """
 
     def __init__(self, scene, result, height: int = 460):
@@ -203,8 +212,10 @@ class StepExplorer(widgets.VBox):
         self.play = widgets.Play(value=first, min=first, max=last, interval=60, description="play")
         widgets.jslink((self.play, "value"), (self.step, "value"))
         self.show_vectors = vector_toggle()
+        self.follow = widgets.Checkbox(value=True, description="camera follows the arm", indent=False)
         self.unit = slider("mm per unit", 150.0, 120, 400, 10.0, fmt=".0f")
         self.viewer = Viewer(scene, result, height=height)
+        self._faced_q1 = float(np.append(scene.arm.ik(result.trace[0].point), 0.0)[0]) if len(result.trace) else 0.0
         if _path_is_not_the_fields(result):  # the arm scrubs the field's steps: draw them too
             self.viewer.add_path([r.point for r in result.trace] + [result.points[-1]], "field_path")
         self.readout = readout()
@@ -212,8 +223,9 @@ class StepExplorer(widgets.VBox):
         self.step.observe(self._changed, "value")
         self.unit.observe(self._changed, "value")
         self.show_vectors.observe(lambda change: self.viewer.show_vectors(change["new"]), "value")
+        self.follow.observe(self._changed, "value")
         super().__init__([self.viewer, widgets.HBox([self.play, self.step]),
-                          widgets.HBox([self.show_vectors, self.unit]), self.readout])
+                          widgets.HBox([self.show_vectors, self.follow, self.unit]), self.readout])
         self._changed()
 
     def record(self):
@@ -226,6 +238,9 @@ class StepExplorer(widgets.VBox):
             self.readout.value = "this plan has no steps"
             return
         q = np.append(self.scene.arm.ik(r.point), 0.0)
+        if self.follow.value and abs(float(q[0]) - self._faced_q1) > np.radians(FOLLOW_AFTER_DEG):
+            self.viewer.face_arm(q)
+            self._faced_q1 = float(q[0])
         self.viewer.show_step(r, arm_joints=q, unit_mm=self.unit.value, visible=self.show_vectors.value)
         self.readout.value = table([
             ("step", f"{r.index} of {self.step.max}"), ("P_h", mm(r.point)), ("target", mm(r.target)),
@@ -236,7 +251,8 @@ class StepExplorer(widgets.VBox):
         ])
 
 
-#: RRT-Connect iterations the SceneEditor's replans give the bridge (a dead end then answers within ~0.3 s).
+#: degrees q1 may turn before StepExplorer's camera comes round to face the arm again.
+FOLLOW_AFTER_DEG = 25.0
 #: s of CPU time a replan of ``SceneEditor`` may take before it answers "no path within" it.
 EDITOR_TIME_BUDGET = 0.2
 #: s a replan runs before the readout says "searching…".

@@ -78,7 +78,7 @@ print("collides:", paper_report.collision,
 
 # %% [markdown]
 # Both paths in 3-D: the corrected one (dark) reaches the goal and is verified clean; the
-# paper's (magenta) runs into an obstacle, and the arm stands at its first colliding joint
+# paper's (dark orange, the colour of what the paper prints) runs into an obstacle, and the arm stands at its first colliding joint
 # set. Drag to turn the view; click it first to zoom with the wheel.
 
 # %%

@@ -75,8 +75,8 @@ for mode in ("paper", "corrected"):
 # ## Explore
 # Move the end effector, the goal and the obstacle; switch between the printed and the
 # corrected field. The arrows start at P_h and are drawn over everything, so no obstacle
-# hides them: **green** the attract vector, **magenta** each repel vector, **black** the
-# resultant R, **cyan** the step's direction R/|R| (its real length α is 2 or 12 mm). Every
+# hides them: **orange** the attract vector, **wine** each repel vector, **indigo** the
+# resultant R, **steel blue** the step's direction R/|R| (its real length α is 2 or 12 mm). Every
 # vector is measured in units of the attract vector, drawn at the "mm per unit" you choose.
 #
 # In the opening pose both fields have a repel vector. The printed one points straight back

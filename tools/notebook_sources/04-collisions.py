@@ -14,6 +14,7 @@ import cylplan
 from cylplan import collision
 from cylplan import obstacles as obs
 from cylplan.viz.collision_view import collision_case, collision_figure
+from cylplan.viz import palette
 from cylplan.viz.errata import counts_figure, kept_figure
 from cylplan.widgets import CollisionExplorer
 
@@ -25,10 +26,11 @@ rng = np.random.default_rng(1)
 # The explorer runs every test of this notebook on one motion P_h→P_g, the arm at P_h and
 # one cylinder. In 3-D: the obstacle and, translucent, the obstacle grown by the end
 # effector's margin F_ee; the motion (black); the **exact entry point and its outward
-# normal** (teal); the paper's P_C (magenta, usually far off the line) and the corrected
-# foot point (white, on it); the **arm at its real height z_h + a3** (orange) above the
-# height **eq. (20) looks at, z_h** (magenta bar); and, when the arm hits, the **q2 escape**
-# (green). Below it, a top view with both cones and the arm's vertical plane. Move the
+# normal** (steel blue, cylplan's corrected colour); the paper's P_C (dark orange, the colour of
+# what the paper prints, usually far off the line) and the corrected foot point (steel blue, on
+# it); the **arm at its real height z_h + a3** (orange) above the height **eq. (20) looks at,
+# z_h** (dark orange bar); and, when the arm hits, the **q2 escape** (green). Each is labelled in
+# the view, and the legend names every colour. Below it, a top view with both cones and the arm's vertical plane. Move the
 # obstacle: the table says each test's verdict, printed against exact.
 
 # %%
@@ -55,7 +57,7 @@ print(f"corrected: P_C = {corrected.round(1)},",
       f"{off_line(corrected):.1e} mm off the line")
 
 # %% [markdown]
-# The same case with a cylinder of radius 50 mm standing on P_ro: the printed P_C (magenta
+# The same case with a cylinder of radius 50 mm standing on P_ro: the printed P_C (dark orange
 # cross) lies far from the motion; the corrected one is the foot on the segment.
 
 # %%
@@ -83,7 +85,7 @@ print(f"segments that truly hit a cylinder: {hits}; the P_C test finds {foot_hit
 # %%
 found_by = {"exact segment test": hits, "P_C ∈ Ō test": foot_hits}
 counts_figure("item 15: true hits found, of 400 segments that hit", found_by,
-              ["tab:cyan", "m"])
+              [palette.mpl("corrected"), palette.mpl("printed")])
 
 # %% [markdown]
 # ## The arm: eq. (18)–(20)
@@ -106,7 +108,7 @@ print(f"arm-obstacle contacts: {found}; the printed eq. (20) detects {printed_fo
 # %%
 counts_figure("items 19, 20: arm contacts found, of 3000 random poses",
               {"finite-segment test": found, "printed eq. (20)": printed_found},
-              ["tab:cyan", "m"])
+              [palette.mpl("corrected"), palette.mpl("printed")])
 
 # %% [markdown]
 # ## Clearing the arm with joint 2: eq. (21)
@@ -130,7 +132,7 @@ print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm);",
 
 # %% [markdown]
 # In the arm's vertical plane (right): the arm (orange) runs through the wall; the printed
-# test looks 60 mm lower (magenta); the lift (green) clears the top.
+# test looks 60 mm lower (dark orange, dashed); the lift (green, dash-dotted) clears the top.
 
 # %%
 collision_figure(collision_case(arm, arm.fk(q_next), arm.fk(q_now), wall[0]))

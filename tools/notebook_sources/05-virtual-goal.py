@@ -41,12 +41,15 @@ print("a chord 1 mm inside r_ib: printed test says it leaves W:",
 # %% [markdown]
 # ## Drag the goal
 # The grey cylinder is the core r < r_inner that the arm cannot reach. The line P_h→P_g is
-# black, and **magenta where it runs through the core**. The paper's 11 samples are the small
-# spheres: magenta where the printed test sees the core, white where it does not. The purple
-# lines are the search lines m→B of eq. (25), and the large purple sphere is the V_g the
-# corrected search chooses, with the two straight lines it offers. Eq. (27)'s moved midpoint
-# is shown printed (magenta) and corrected (teal) for the n_d you set. Drag the goal across
-# the column until the readout says **DISAGREE**: the line grazes the core between two samples.
+# black, and **steel blue where it runs through the core** (the exact test: cylplan's corrected
+# colour). The paper's 11 samples are the small spheres: dark orange (the colour of what the
+# paper prints) where the printed test sees the core, grey where it does not. The purple lines
+# are the search lines m→B of eq. (25), and the large purple sphere is the V_g the corrected
+# search chooses, with the two straight lines it offers. Eq. (27)'s moved midpoint is shown
+# printed (dark orange) and corrected (steel blue) for the n_d you set, each labelled in the view.
+# Press **the samples miss the core** (or drag the goal across the column until the readout
+# says **DISAGREE**): the line grazes the core between two samples. **the scene's goal** brings
+# it back.
 
 # %%
 VirtualGoalExplorer(scene)

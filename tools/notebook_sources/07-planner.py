@@ -73,8 +73,8 @@ print("sweep_margin = 1 m:", wide.status.value, "after", wide.steps, "steps -",
 
 # %% [markdown]
 # ## Step by step
-# Drag the step slider or press play: the arm, the attract (green), repel (magenta) and
-# resultant (black) vectors, and the step's events. The arm walks the field's own steps (the
+# Drag the step slider or press play: the arm, the attract (orange), repel (wine) and
+# resultant (indigo) vectors, and the step's events. The arm walks the field's own steps (the
 # grey tube); the dark tube is the path the plan returns, after the shortcut pass (below).
 
 # %%

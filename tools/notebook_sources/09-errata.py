@@ -12,7 +12,7 @@ import cylplan
 from cylplan import collision, joints, vectors
 from cylplan import obstacles as obs
 from cylplan import virtual_goal as vg
-from cylplan.viz import errata
+from cylplan.viz import errata, palette
 from cylplan.viz.collision_view import collision_case, collision_figure
 from cylplan.viz.goal_view import goal_case, goal_figure
 from cylplan.viz.widget import Viewer
@@ -51,8 +51,8 @@ turn = np.degrees(np.arccos(a @ res))
 print(f"corrected (surface normal): the step turns {turn:.2f} deg")
 
 # %% [markdown]
-# Printed (left): the repel vector (red) lies on the attract line, pointing back; the
-# resultant (black) keeps the attract vector's direction. Corrected (right): the repel
+# Printed (left): the repel vector (wine) lies on the attract line, pointing back; the
+# resultant (indigo) keeps the attract vector's direction. Corrected (right): the repel
 # vector follows the surface normal and the step turns away from the cylinder.
 
 # %%
@@ -94,7 +94,8 @@ collision_figure(collision_case(arm, p_h, p_g, [p_ro[0], p_ro[1], 50.0, 500.0]))
 
 # %%
 errata.counts_figure(f"item 15: true hits found, of {hits} segments that hit",
-                     {"exact entry": hits, "P_C ∈ Ō test": found}, ["tab:cyan", "m"])
+                     {"exact entry": hits, "P_C ∈ Ō test": found},
+                     [palette.mpl("corrected"), palette.mpl("printed")])
 
 # %% [markdown]
 # ## Item 17: the cone of eq. (22) drops obstacles in the way
@@ -140,7 +141,7 @@ errata.counts_figure(f"items 19, 20: arm contacts found, of {contacts}",
                      {"finite segment at z_h + a3": contacts,
                       "eq. (20) with z_rh = z_h + a3": fixed_z_hits,
                       "printed eq. (20)": printed_hits},
-                     ["tab:cyan", "tab:orange", "m"])
+                     [palette.mpl("corrected"), palette.mpl("attract"), palette.mpl("printed")])
 
 # %% [markdown]
 # ## Item 21: eq. (21)'s q2 step — lowering can never clear a floor-standing cylinder
@@ -171,8 +172,8 @@ print("chord 1 mm inside the core: printed test flags it:",
       "| exact test flags it:", not vg.segment_in_workspace(arm, *chord))
 
 # %% [markdown]
-# The chord's part inside the core (magenta) falls between two of the paper's samples
-# (all white: none is inside).
+# The chord's part inside the core (steel blue: the exact test) falls between two of the
+# paper's samples (all hollow: none is inside).
 
 # %%
 empty = cylplan.Scene(obstacles=[], start=chord[0], goal=chord[1])
@@ -238,7 +239,7 @@ for mode in ("paper", "corrected"):
 errata.pipelines_figure(six)
 
 # %% [markdown]
-# And in 3-D: the printed pipeline's path (magenta) with the arm at its first colliding
+# And in 3-D: the printed pipeline's path (dark orange) with the arm at its first colliding
 # joint set, beside the corrected path (dark).
 
 # %%
