@@ -125,6 +125,22 @@ def check_slider_keys(page, box) -> None:
     assert handle.get_attribute("aria-valuenow") != value, f"ArrowRight did not move the slider {name!r}"
 
 
+# Every pair of shown labels of one viewer, and each label with the legend, whose boxes intersect (1 px slack).
+LABEL_OVERLAPS = """() => {
+  const out = [];
+  const cut = (a, b) => a.left < b.right - 1 && b.left < a.right - 1 && a.top < b.bottom - 1 && b.top < a.bottom - 1;
+  document.querySelectorAll('.cylplan-viewer').forEach((frame, k) => {
+    const spans = [...frame.querySelectorAll('.cylplan-labels span')].filter(s => s.style.display !== 'none');
+    const legend = frame.querySelector('.cylplan-legend');
+    const boxes = spans.map(s => [s.textContent, s.getBoundingClientRect()]);
+    if (legend && legend.style.display !== 'none') boxes.push(['(legend)', legend.getBoundingClientRect()]);
+    for (let i = 0; i < boxes.length; i++) for (let j = i + 1; j < boxes.length; j++)
+      if (cut(boxes[i][1], boxes[j][1])) out.push(`viewer ${k}: ${boxes[i][0]} / ${boxes[j][0]}`);
+  });
+  return out;
+}"""
+
+
 def check_page(page, stem: str) -> None:
     """What a student must see once notebook ``stem`` ran in the page: no figure shown only as text, a
     picture (a 3-D view in all but 06, 08 and 10), every viewer's canvas showing something, and the vector
@@ -144,6 +160,8 @@ def check_page(page, stem: str) -> None:
     cut = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output .widget-slider .widget-label')]"
                         ".filter(l => l.scrollWidth > l.clientWidth + 1).map(l => l.textContent)")
     assert not cut, f"{stem}: slider labels cut off: {cut}"
+    overlapping = page.evaluate(LABEL_OVERLAPS)
+    assert not overlapping, f"{stem}: 3-D labels overlap one another or the legend: {overlapping}"
     alts = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output img')].map(i => i.alt || i.title)")
     assert all(len(alt) > 40 for alt in alts), f"{stem}: a figure without a text alternative: {alts}"
     if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):

@@ -267,7 +267,7 @@ def vectors_figure(scene, record, ax=None, scale: float = 60.0):
         if n > 1e-12:
             d = v[:2] / max(float(np.linalg.norm(record.attract[:2])), 1e-12) * scale
             ax.annotate("", xy=(p[0] + d[0], p[1] + d[1]), xytext=(p[0], p[1]),
-                        arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5})
-            ax.plot([], [], color=colour, label=label)
+                        arrowprops={"arrowstyle": "->", "color": colour, "lw": 2.5})
+            ax.plot([], [], color=colour, lw=2.5, label=label)
     ax.legend(loc="best", fontsize=8)
     return ax

@@ -29,8 +29,9 @@ COLOURS = {
     "path": 0x000000, "field_path": 0x6E6E6E,
     "attract": 0xA56A00, "repel": 0x882255, "resultant": 0x332288, "step": 0x357E98,
     "printed": 0xCC5500, "corrected": 0x357E98,
-    # the scene itself: never in a legend, never the only carrier of a meaning
-    "column": 0x7F7F7F, "carriage": 0x3B6EA5, "arm": 0xE69F00, "drop": 0xB8A600, "gripper": 0x2F2F2F,
+    # the scene itself: never in a legend, never the only carrier of a meaning. The arm is sand, lighter than
+    # every vector and path, so that an arrow drawn beside it (attract's orange) never reads as part of it.
+    "column": 0x8C8C8C, "carriage": 0x6E6E6E, "arm": 0xDDCC77, "drop": 0xBBAA55, "gripper": 0x2F2F2F,
     "workspace": 0x8C8C8C, "floor": 0xE4E4E4, "floor_grid": 0xB4B4B4,
 }
 #: The backgrounds legend swatches, arrows and paths are seen against: a legend's white, the viewer's floor.

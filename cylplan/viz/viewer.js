@@ -185,33 +185,61 @@ async function render({ model, el }) {
     if (event.ctrlKey || event.shiftKey) engage(true);
   }, { capture: true, passive: true });
 
-  // Labels: world points (metres) projected into the pane every frame the camera may have moved.
+  // Labels: world points (metres) projected into the pane when the camera, the pane or the labels changed
+  // (not every frame: writing styles each frame costs a layout per frame), then laid out so that no label
+  // overlaps another or the legend: each, from the top, moves down below whatever it would overlap.
   let labelItems = [];
+  let placedFor = "";
   const buildLabels = () => {
     labels.replaceChildren();
     labelItems = model.get("labels").map((item) => {
       const span = document.createElement("span");
       span.textContent = item.text;
       span.style.cssText = "position:absolute;transform:translate(-50%,-100%);font:bold 13px sans-serif;" +
-        `color:${item.colour || "#111"};background:rgba(255,255,255,0.8);padding:0 4px;border-radius:3px`;
+        `color:${item.colour || "#111"};background:rgba(255,255,255,0.8);padding:0 4px;border-radius:3px;` +
+        "white-space:nowrap";
       labels.appendChild(span);
       return { span, position: item.position };
     });
+    placedFor = "";
   };
   let alive = true;
+  const overlaps = (a, b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
   const placeLabels = () => {
     if (!alive) return;
+    requestAnimationFrame(placeLabels);
     const w = pane.clientWidth, h = pane.clientHeight;
-    for (const { span, position } of labelItems) {
+    const key = `${w}x${h}:${legend.offsetHeight}:${labelItems.length}:` + viewer.camera.matrixWorld.elements.join(",");
+    if (key === placedFor) return;
+    placedFor = key;
+    const shown = [];
+    for (const item of labelItems) {
       // meshcat's scene root turns its z-up world into three.js's y-up one: apply it, then project.
-      const p = viewer.camera.position.clone().set(position[0], position[1], position[2]);
+      const p = viewer.camera.position.clone().set(item.position[0], item.position[1], item.position[2]);
       p.applyMatrix4(viewer.scene.matrixWorld).project(viewer.camera);
       const visible = p.z < 1 && Math.abs(p.x) < 1.1 && Math.abs(p.y) < 1.1;
-      span.style.display = visible ? "block" : "none";
-      span.style.left = `${((p.x + 1) / 2) * w}px`;
-      span.style.top = `${((1 - p.y) / 2) * h}px`;
+      item.span.style.display = visible ? "block" : "none";
+      if (visible) shown.push({ item, x: ((p.x + 1) / 2) * w, y: ((1 - p.y) / 2) * h });
     }
-    requestAnimationFrame(placeLabels);
+    const taken = legend.style.display === "none" ? [] : [{ x0: legend.offsetLeft, y0: legend.offsetTop,
+      x1: legend.offsetLeft + legend.offsetWidth, y1: legend.offsetTop + legend.offsetHeight }];
+    shown.sort((a, b) => a.y - b.y);
+    for (const { item, x, y } of shown) {
+      const sw = item.span.offsetWidth, sh = item.span.offsetHeight;
+      const box = { x0: x - sw / 2, x1: x + sw / 2, y0: y - sh, y1: y };
+      for (let tries = 0; tries < taken.length + 1; tries += 1) {
+        const hit = taken.find((b) => overlaps(b, box));
+        if (!hit) break;
+        const down = hit.y1 - box.y0 + 1;
+        box.y0 += down;
+        box.y1 += down;
+      }
+      item.span.style.left = `${x}px`;
+      item.span.style.top = `${box.y1}px`;
+      item.span.dataset.moved = box.y1 > y + 0.5 ? "1" : "0";
+      taken.push(box);
+    }
+    frame.dataset.labelsPlaced = String(Number(frame.dataset.labelsPlaced || 0) + 1);
   };
   buildLabels();
   drawLegend(legend, model.get("legend"));

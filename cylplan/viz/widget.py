@@ -170,7 +170,9 @@ class Viewer(anywidget.AnyWidget):
         if first_collision is not None:
             p = paper.points[first_collision]
             commands += ms.point_marker_commands("first_collision", p, ms.COLOURS["printed"], 26.0)
-            labels.append(ms.label(f"paper: first collision, set {first_collision}", np.asarray(p) + [0.0, 0.0, 45.0],
+            # above the arm standing there (its horizontal arm runs a3 over the point), not on it
+            above = np.asarray(p) + [0.0, 0.0, scene.arm.a3 + 110.0]
+            labels.append(ms.label(f"paper: first collision, set {first_collision}", above,
                                    ms.css(ms.COLOURS["printed"])))
         self.apply(commands)
         self.labels = labels

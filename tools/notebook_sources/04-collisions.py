@@ -28,7 +28,7 @@ rng = np.random.default_rng(1)
 # effector's margin F_ee; the motion (black); the **exact entry point and its outward
 # normal** (steel blue, cylplan's corrected colour); the paper's P_C (dark orange, the colour of
 # what the paper prints, usually far off the line) and the corrected foot point (steel blue, on
-# it); the **arm at its real height z_h + a3** (orange) above the height **eq. (20) looks at,
+# it); the **arm at its real height z_h + a3** (sand) above the height **eq. (20) looks at,
 # z_h** (dark orange bar); and, when the arm hits, the **q2 escape** (green). Each is labelled in
 # the view, and the legend names every colour. Below it, a top view with both cones and the arm's vertical plane. Move the
 # obstacle: the table says each test's verdict, printed against exact.
@@ -131,7 +131,7 @@ print(f"q2 escape: {delta:+.0f} mm (i = {i}, u = 5 mm);",
       f"arm height then {height:.0f} mm over a 450 mm obstacle")
 
 # %% [markdown]
-# In the arm's vertical plane (right): the arm (orange) runs through the wall; the printed
+# In the arm's vertical plane (right): the arm (sand) runs through the wall; the printed
 # test looks 60 mm lower (dark orange, dashed); the lift (green, dash-dotted) clears the top.
 
 # %%

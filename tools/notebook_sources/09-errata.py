@@ -43,7 +43,7 @@ for t in rng.uniform(0.05, 0.95, 1000):
     turns.append(np.degrees(np.arccos(min(1.0, cos))))
 print("printed: the step turns less than 1e-4 deg at every one of 1000 contacts:",
       max(turns) < 1e-4)
-one_cylinder = cylplan.Scene(obstacles=[cylplan.Cylinder(-340, 20, 50, 500)],
+one_cylinder = cylplan.Scene(obstacles=[cylplan.Cylinder(-300, 40, 80, 500)],
                              start=p_h, goal=p_g)
 rec = cylplan.field_at(one_cylinder, p_h, params=cylplan.PlannerParams(rho=300.0))
 a, res = rec.attract, rec.resultant / np.linalg.norm(rec.resultant)
