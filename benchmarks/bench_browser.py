@@ -6,7 +6,10 @@ must settle within 100 ms of the last move, because a move that arrives while
 a replan runs cancels it and only the latest is planned. Twice: on
 ``paper-six-obstacles``, and on it with four posts taller than the arm round
 the base, where no position of the drag has a way (each replan searches until
-its 0.2 s budget, or until the next move cancels it).
+its 0.2 s budget, or until the next move cancels it; now it is proven impossible
+at once, ``NO_PATH``). Without a GPU the view draws a drag at half resolution and
+sharpens 0.25 s after the last batch of commands; the settle is to the last
+batch drawn, and the run checks that the view is sharp again afterwards.
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ def settle_ms(page, presses: int, interval_ms: int, key: str) -> float:
         page.keyboard.press(key)
         page.wait_for_timeout(interval_ms)
     time.sleep(2.5)
+    if page.evaluate("() => document.querySelector('.cylplan-viewer').dataset.resolution") != "full":
+        raise RuntimeError("the view stayed at the half resolution it draws a drag with")
     marks = page.evaluate("() => window.__marks")
     last_key = marks["keys"][-1]
     after = [t for t in marks["redraws"] if t >= last_key]

@@ -160,6 +160,9 @@ def check_page(page, stem: str) -> None:
     cut = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output .widget-slider .widget-label')]"
                         ".filter(l => l.scrollWidth > l.clientWidth + 1).map(l => l.textContent)")
     assert not cut, f"{stem}: slider labels cut off: {cut}"
+    blurred = page.evaluate("() => [...document.querySelectorAll('.cylplan-viewer')]"
+                            ".filter(f => f.dataset.resolution !== 'full').length")
+    assert not blurred, f"{stem}: {blurred} view(s) still at the half resolution of a drag, long after it"
     overlapping = page.evaluate(LABEL_OVERLAPS)
     assert not overlapping, f"{stem}: 3-D labels overlap one another or the legend: {overlapping}"
     alts = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output img')].map(i => i.alt || i.title)")

@@ -154,6 +154,7 @@ async function render({ model, el }) {
   }
   const viewer = new MeshCat.Viewer(pane, true, renderer);
   frame.dataset.antialias = renderer ? "off" : "on";
+  frame.dataset.resolution = "full";
   frame.cylplanViewer = viewer; // for the browser tests
   const setSize = viewer.set_3d_pane_size.bind(viewer);
   // meshcat sizes itself from the window; size it from the pane instead.
@@ -248,11 +249,35 @@ async function render({ model, el }) {
   const observer = new ResizeObserver(() => viewer.set_3d_pane_size());
   observer.observe(pane);
   let applied = 0;
+  // Without a GPU every frame is drawn in software, and a drag sends a batch of commands per move: while
+  // batches keep coming (within SHARP_AFTER_MS of each other) draw at half resolution, a quarter of the
+  // pixels, then sharp again once they stop. With a GPU nothing changes.
+  const SHARP_AFTER_MS = 250;
+  let lastBatch = -Infinity, sharpTimer = null;
+  const sharp = () => {
+    renderer.setPixelRatio(window.devicePixelRatio || 1);
+    viewer.set_3d_pane_size();
+    viewer.set_dirty();
+    frame.dataset.resolution = "full";
+  };
+  const interactive = () => {
+    if (!renderer) return;
+    const now = performance.now();
+    if (now - lastBatch < SHARP_AFTER_MS && frame.dataset.resolution !== "half") {
+      renderer.setPixelRatio(0.5 * (window.devicePixelRatio || 1));
+      viewer.set_3d_pane_size();
+      frame.dataset.resolution = "half";
+    }
+    lastBatch = now;
+    clearTimeout(sharpTimer);
+    sharpTimer = setTimeout(sharp, SHARP_AFTER_MS);
+  };
   const onCommands = (msg, buffers) => {
     if (!msg || msg.type !== "commands") return;
     sceneArrived = true;
     clearTimeout(staleTimer);
     stale.style.display = "none";
+    interactive();
     for (const buffer of buffers) {
       viewer.handle_command_bytearray(bytesOf(buffer));
       applied += 1;
@@ -270,6 +295,7 @@ async function render({ model, el }) {
   return () => {
     alive = false;
     clearTimeout(staleTimer);
+    clearTimeout(sharpTimer);
     model.off("msg:custom", onCommands);
     observer.disconnect();
     sliders.disconnect();
