@@ -15,10 +15,14 @@ import pathlib
 import re
 import time
 
+import itertools
+
 import pytest
 
+from cylplan.viz import palette
+
 from .browser import (ONE_PIXEL_PIXELS, axe_violations, browser, camera_distance, changed_fraction, commands_applied,
-                      content_fraction, copy_without_outputs, jupyter_lab, run_notebook, scroll_parent_top,
+                      content_fraction, copy_without_outputs, jupyter_lab, pixels, run_notebook, scroll_parent_top,
                       viewer_canvas, wait_for_more_commands)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -141,6 +145,28 @@ LABEL_OVERLAPS = """() => {
 }"""
 
 
+LEGEND_SWATCHES = """(k) => {
+  const legend = [...document.querySelectorAll('.cylplan-viewer .cylplan-legend')]
+    .filter(l => l.style.display !== 'none')[k];
+  if (!legend) return null;
+  legend.scrollIntoView({block: 'center'});
+  return [...legend.querySelectorAll('span')].map(s => { const r = s.getBoundingClientRect();
+    return [s.parentElement.textContent, r.x + r.width / 2, r.y + r.height / 2]; });
+}"""
+
+
+def check_legends_seen_with_colour_blindness(page, stem: str) -> None:
+    """Every viewer's legend, as screenshotted, with deuteranopia and protanopia simulated: its swatches stay apart."""
+    k = 0
+    while (rows := page.evaluate(LEGEND_SWATCHES, k)) is not None:
+        k += 1
+        image = pixels(page.screenshot())
+        seen = [(label, "#%02x%02x%02x" % tuple(int(c) for c in image[int(y), int(x)])) for label, x, y in rows]
+        for (a, x), (b, y) in itertools.combinations(seen, 2):
+            for vision in palette.VISIONS:
+                assert palette.delta_e(x, y, vision) >= palette.MIN_DELTA_E, (stem, a, x, b, y, vision)
+
+
 def check_page(page, stem: str) -> None:
     """What a student must see once notebook ``stem`` ran in the page: no figure shown only as text, a
     picture (a 3-D view in all but 06, 08 and 10), every viewer's canvas showing something, and the vector
@@ -165,6 +191,7 @@ def check_page(page, stem: str) -> None:
     assert not blurred, f"{stem}: {blurred} view(s) still at the half resolution of a drag, long after it"
     overlapping = page.evaluate(LABEL_OVERLAPS)
     assert not overlapping, f"{stem}: 3-D labels overlap one another or the legend: {overlapping}"
+    check_legends_seen_with_colour_blindness(page, stem)
     alts = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output img')].map(i => i.alt || i.title)")
     assert all(len(alt) > 40 for alt in alts), f"{stem}: a figure without a text alternative: {alts}"
     if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS"):

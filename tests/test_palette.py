@@ -88,3 +88,10 @@ def test_the_figures_use_the_palette_and_their_legends_are_distinct():
     vectors_figure(scene, result.trace[5], ax=ax)
     rows = [r for r in figure_legend_rows(ax) if r[0] in ("attract", "resultant") or r[0].startswith("repel")]
     assert dict(rows)["attract"] == palette.mpl("attract") and dict(rows)["resultant"] == palette.mpl("resultant")
+
+
+def test_the_palette_figure_shows_every_role_in_every_vision():
+    fig = palette.figure()
+    ax = fig.axes[0]
+    assert len(ax.patches) == len(ax.get_yticks()) * len(palette.VISIONS)
+    assert [t.get_text() for t in ax.get_xticklabels()] == list(palette.VISIONS)

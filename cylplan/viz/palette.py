@@ -105,3 +105,34 @@ def _lab(srgb: np.ndarray) -> np.ndarray:
 def delta_e(a: int | str, b: int | str, vision: str = "normal") -> float:
     """CIELAB ΔE*ab between two colours as a reader with ``vision`` sees them."""
     return float(np.linalg.norm(_lab(seen_as(a, vision)) - _lab(seen_as(b, vision))))
+
+
+def figure(roles=None):
+    """A matplotlib Figure of the palette's roles as normal vision, deuteranopia and protanopia see them."""
+    from matplotlib.figure import Figure
+
+    roles = list(roles or [k for k in COLOURS if k not in ("floor", "floor_grid", "column", "carriage", "gripper",
+                                                              "workspace", "arm", "drop")])
+    fig = Figure(figsize=(7.5, 0.32 * len(roles) + 0.9), layout="constrained")
+    ax = fig.subplots()
+    for column, vision in enumerate(VISIONS):
+        for row, role in enumerate(roles):
+            shade = seen_as(COLOURS[role], vision) / 255.0
+            ax.add_patch(_rectangle(column, len(roles) - 1 - row, tuple(float(v) for v in shade)))
+    ax.set_xlim(-0.05, len(VISIONS))
+    ax.set_ylim(-0.1, len(roles))
+    ax.set_xticks([k + 0.45 for k in range(len(VISIONS))], list(VISIONS))
+    ax.set_yticks([len(roles) - 1 - k + 0.4 for k in range(len(roles))], [r.replace("_", " ") for r in roles])
+    ax.tick_params(length=0)
+    for side in ax.spines.values():
+        side.set_visible(False)
+    ax.set_title("cylplan's palette as three kinds of vision see it (Machado et al. 2009)", fontsize=10)
+    fig.cylplan_alt = ("Every role's colour in normal vision, deuteranopia and protanopia: within each legend "
+                       f"cylplan draws, every two stay at least ΔE {MIN_DELTA_E:g} apart in all three.")
+    return fig
+
+
+def _rectangle(x: float, y: float, colour):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((x, y), 0.9, 0.8, facecolor=colour, edgecolor="#333333", linewidth=0.6)
