@@ -277,3 +277,18 @@ def test_every_viewer_says_what_it_shows_and_the_words_follow_the_scene():
     assert f"Step {record.index}" not in viewer.description  # hidden vectors are not described
     viewer.show_vectors(True)
     assert f"Step {record.index} at P_h" in viewer.description
+
+
+@pytest.mark.parametrize("name", cylplan.Scene.examples())
+def test_the_path_is_at_least_4_px_wide_at_the_opening_view(name):
+    """Legible at the opening view: the path's tube, projected as three.js does, is 4 px wide or more."""
+    scene = cylplan.Scene.example(name)
+    result = cylplan.plan(scene)
+    viewer = Viewer(scene, result)
+    x, y, z = viewer.camera_target
+    ahead = np.array([x, -z, y]) - np.array(viewer.camera_position)
+    across = np.cross(ahead, [0.0, 0.0, 1.0])
+    across *= 2 * ms.PATH_RADIUS / np.linalg.norm(across)
+    widths = [ms.on_screen_px(viewer.camera_position, viewer.camera_target, p, p + across, viewer.height)
+              for p in result.points]
+    assert min(widths) >= 4.0, (name, min(widths))

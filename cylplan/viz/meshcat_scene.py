@@ -33,7 +33,7 @@ LEGEND = {
     "field_path": "the field's own steps",
 }
 MARKER_RADIUS = 18.0   # mm: start, goal and virtual goal spheres
-PATH_RADIUS = 4.0      # mm: the path is a tube (WebGL lines are one pixel wide whatever their width)
+PATH_RADIUS = 8.0      # mm: the path is a tube (WebGL lines are one pixel wide); 16 mm: at least 4 px at the opening views
 ARM_LINKS = ("carriage", "arm", "drop", "gripper")
 LINK_WIDTH = 30.0   # mm, drawn size of the horizontal arm's square section
 STAND_ON_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float)  # +y -> +z
