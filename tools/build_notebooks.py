@@ -3,8 +3,10 @@
 Usage: python tools/build_notebooks.py [NAME ...]
 
 Each notebook is written from ``tools/notebook_sources/NAME.py``, in jupytext's
-"percent" style: ``# %%`` starts a code cell and ``# %% [markdown]`` a prose
-cell; cell metadata follows on the same line as ``key=JSON`` pairs, e.g.
+"percent" format, read by jupytext itself (so an instructor with jupytext in
+the Lab can also open a source as a notebook): ``# %%`` starts a code cell and
+``# %% [markdown]`` a prose cell; cell metadata follows on the same line as
+``key=JSON`` pairs, e.g.
 
     # %% tags=["nbval-check-output"]
     # %% [markdown] tags=["intro"]
@@ -24,10 +26,10 @@ from __future__ import annotations
 import json
 import os
 import pathlib
-import re
 import sys
 from typing import NamedTuple
 
+import jupytext
 import nbformat
 from nbclient import NotebookClient
 
@@ -35,7 +37,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 SOURCES = ROOT / "tools" / "notebook_sources"
 CHECK_TAG = "nbval-check-output"
 RUN_NOISE = ("execution", "ExecuteTime")  # cell metadata that changes on every run
-_KEY = re.compile(r"\s*([A-Za-z_][\w.-]*)=")
+#: What jupytext adds to a cell's metadata to write the file back as it was; not the notebook's.
+JUPYTEXT_LAYOUT = ("lines_to_next_cell",)
 
 
 class Cell(NamedTuple):
@@ -48,42 +51,28 @@ class Cell(NamedTuple):
         return self.metadata.get("tags", [])
 
 
-def header_metadata(header: str) -> tuple[str, dict]:
-    """The kind and metadata of a ``# %% [markdown] key=JSON ...`` line."""
-    rest = header[len("# %%"):].strip()
-    kind = "code"
-    if rest.startswith("[markdown]"):
-        kind, rest = "markdown", rest[len("[markdown]"):]
-    metadata, decoder = {}, json.JSONDecoder()
-    while rest.strip():
-        key = _KEY.match(rest)
-        if not key:
-            raise ValueError(f"cannot read cell header {header!r}: expected key=JSON")
-        try:
-            value, end = decoder.raw_decode(rest, key.end())
-        except json.JSONDecodeError as error:
-            raise ValueError(f"cannot read cell header {header!r}: {error}") from None
-        metadata[key.group(1)] = value
-        rest = rest[end:]
-    tags = metadata.get("tags")
-    if tags is not None and not (isinstance(tags, list) and all(isinstance(t, str) for t in tags)):
-        raise ValueError(f"tags must be a JSON list of strings in {header!r}")
-    return kind, metadata
-
-
 def cells_from(source: str) -> list[Cell]:
-    cells, kind, metadata, lines = [], None, {}, []
-    for line in source.splitlines():
-        if line.startswith("# %%"):
-            if kind is not None:
-                cells.append(Cell(kind, "\n".join(lines).strip("\n"), metadata))
-            kind, metadata = header_metadata(line)
-            lines = []
-        else:
-            lines.append(line[2:] if kind == "markdown" and line.startswith("# ") else
-                         ("" if kind == "markdown" and line == "#" else line))
-    if kind is not None:
-        cells.append(Cell(kind, "\n".join(lines).strip("\n"), metadata))
+    """The cells of a percent-format source, read by jupytext, with the metadata written on their header lines.
+
+    jupytext's own layout notes (``lines_to_next_cell``, for writing the file
+    back) are dropped: the notebook keeps only what the source says. A header
+    jupytext cannot read as ``key=JSON`` pairs, or tags that are not a list of
+    strings, is an error that names the header.
+    """
+    try:
+        notebook = jupytext.reads(source, fmt="py:percent")
+    except Exception as error:  # jupytext raises several kinds on a header it cannot read
+        raise ValueError(f"cannot read a cell header: {error}") from None
+    cells = []
+    for cell in notebook.cells:
+        metadata = {k: v for k, v in cell.metadata.items() if k not in JUPYTEXT_LAYOUT}
+        if "incorrectly_encoded_metadata" in metadata:
+            raise ValueError(f"cannot read cell header {metadata['incorrectly_encoded_metadata']!r}: "
+                             "expected key=JSON pairs, e.g. tags=[\"nbval-check-output\"]")
+        tags = metadata.get("tags")
+        if tags is not None and not (isinstance(tags, list) and all(isinstance(t, str) for t in tags)):
+            raise ValueError(f"tags must be a JSON list of strings, not {tags!r}")
+        cells.append(Cell(cell.cell_type, cell.source, metadata))
     return cells
 
 

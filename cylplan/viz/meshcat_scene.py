@@ -533,9 +533,13 @@ def obstacle_labels(scene) -> list[dict]:
     return [label(str(i), [c.x, c.y, c.height + 25.0], css(COLOURS["obstacle"])) for i, c in enumerate(scene.obstacles)]
 
 
-def label(text: str, point_mm, colour: str = "#111") -> dict:
-    """One overlay label at a point (mm), in the form ``Viewer.labels`` takes (metres)."""
-    return {"text": text, "position": [float(v) for v in _m(np.asarray(point_mm, dtype=float))], "colour": colour}
+def label(text: str, point_mm, colour: str = "#111", edge: bool = False) -> dict:
+    """One overlay label at a point (mm), in the form ``Viewer.labels`` takes (metres).
+
+    ``edge``: when the point is out of view, the label stays at the view's edge, on the point's side.
+    """
+    out = {"text": text, "position": [float(v) for v in _m(np.asarray(point_mm, dtype=float))], "colour": colour}
+    return {**out, "edge": True} if edge else out
 
 
 css = palette.css

@@ -200,7 +200,7 @@ async function render({ model, el }) {
         `color:${item.colour || "#111"};background:rgba(255,255,255,0.8);padding:0 4px;border-radius:3px;` +
         "white-space:nowrap";
       labels.appendChild(span);
-      return { span, position: item.position };
+      return { span, position: item.position, edge: Boolean(item.edge) };
     });
     placedFor = "";
   };
@@ -219,15 +219,23 @@ async function render({ model, el }) {
       const p = viewer.camera.position.clone().set(item.position[0], item.position[1], item.position[2]);
       p.applyMatrix4(viewer.scene.matrixWorld).project(viewer.camera);
       const visible = p.z < 1 && Math.abs(p.x) < 1.1 && Math.abs(p.y) < 1.1;
-      item.span.style.display = visible ? "block" : "none";
+      // An "edge" label whose point is out of view stays at the view's edge, on the side where the point is.
+      const edge = !visible && item.edge;
+      item.span.style.display = visible || edge ? "block" : "none";
       if (visible) shown.push({ item, x: ((p.x + 1) / 2) * w, y: ((1 - p.y) / 2) * h });
+      if (edge) {
+        const s = (p.z < 1 ? 1 : -1) / Math.max(Math.abs(p.x), Math.abs(p.y), 1e-9);
+        const ex = Math.max(-0.8, Math.min(0.8, p.x * s)), ey = Math.max(-0.8, Math.min(0.8, p.y * s));
+        shown.push({ item, x: ((ex + 1) / 2) * w, y: ((1 - ey) / 2) * h });
+      }
     }
     const taken = legend.style.display === "none" ? [] : [{ x0: legend.offsetLeft, y0: legend.offsetTop,
       x1: legend.offsetLeft + legend.offsetWidth, y1: legend.offsetTop + legend.offsetHeight }];
     shown.sort((a, b) => a.y - b.y);
     for (const { item, x, y } of shown) {
       const sw = item.span.offsetWidth, sh = item.span.offsetHeight;
-      const box = { x0: x - sw / 2, x1: x + sw / 2, y0: y - sh, y1: y };
+      const cx = Math.max(sw / 2 + 4, Math.min(w - sw / 2 - 4, x)); // the whole label inside the view
+      const box = { x0: cx - sw / 2, x1: cx + sw / 2, y0: y - sh, y1: y };
       for (let tries = 0; tries < taken.length + 1; tries += 1) {
         const hit = taken.find((b) => overlaps(b, box));
         if (!hit) break;
@@ -235,7 +243,7 @@ async function render({ model, el }) {
         box.y0 += down;
         box.y1 += down;
       }
-      item.span.style.left = `${x}px`;
+      item.span.style.left = `${cx}px`;
       item.span.style.top = `${box.y1}px`;
       item.span.dataset.moved = box.y1 > y + 0.5 ? "1" : "0";
       taken.push(box);

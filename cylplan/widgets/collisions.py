@@ -45,9 +45,13 @@ def printed_in_view(p_c) -> np.ndarray:
 
 
 def printed_pc_words(p_c) -> str:
-    """The printed P_C's label: where it is, when that is out of sight under the floor."""
-    z = float(np.asarray(p_c, dtype=float)[2])
-    return "printed P_C" if z >= 0.0 else f"printed P_C: {-z:.0f} mm under the floor, below here"
+    """The printed P_C's label: where it is, when that is out of sight under the floor.
+
+    The label stays at the view's edge when the point lies outside it (``label(edge=True)``), so the
+    opening view can frame the motion, the arm and the obstacle and still say where eq. (16) puts P_C.
+    """
+    x, y, z = (float(v) for v in np.asarray(p_c, dtype=float))
+    return "printed P_C" if z >= 0.0 else f"printed P_C: {-z:.0f} mm under the floor at ({x:.0f}, {y:.0f})"
 
 
 class CollisionExplorer(widgets.VBox):
@@ -158,7 +162,7 @@ class CollisionExplorer(widgets.VBox):
         commands += ms.floor_commands(self.arm.workspace_bounds().r_outer + 60.0)
         if self.viewer.scene is None:  # frame the motion, the arm and the obstacle, not all of W
             focus = np.array([k.p_h, k.p_g, *k.body, [x - radius, y - radius, 0.0], [x + radius, y + radius, height],
-                              [0.0, 0.0, 0.0], printed_in_view(k.pc_printed)])
+                              [0.0, 0.0, 0.0]])
             focus = np.concatenate([focus - 120.0, focus + 120.0])
             position, target = ms.camera_for(layout, k.q, elevation_deg=25.0, points=focus)
             commands += ms.camera_commands(position)
@@ -177,7 +181,8 @@ class CollisionExplorer(widgets.VBox):
         commands += ms.segment_commands("printed_arm_height", *printed_bar, ms.COLOURS["printed"], 5.0, on_top=True)
         printed, corrected = ms.css(ms.COLOURS["printed"]), ms.css(ms.COLOURS["corrected"])
         labels = [ms.label("0", [x, y, height + 30.0], ms.css(ms.COLOURS["obstacle"])),
-                  ms.label(printed_pc_words(k.pc_printed), printed_in_view(k.pc_printed) + [0, 0, 20], printed),
+                  ms.label(printed_pc_words(k.pc_printed), printed_in_view(k.pc_printed) + [0, 0, 20], printed,
+                           edge=True),
                   ms.label("corrected P_C", k.pc_corrected - [0, 0, 25], corrected),
                   ms.label("eq. (20) looks at z_h", 0.3 * printed_bar[0] + 0.7 * printed_bar[1] - [0, 0, 15], printed)]
         if k.ee_hit:
