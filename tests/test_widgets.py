@@ -496,7 +496,7 @@ def test_the_step_explorers_camera_follows_the_arm_round_unless_told_not_to():
     explorer.step.value = explorer.step.max
     assert _view_across_the_arm_deg(explorer) < 30  # it came round with the arm
     still = W.StepExplorer(scene, result)
-    still.follow.value = False
+    still.follow.value = False  # back to the whole scene, and the camera stays there
     still.step.value = still.step.max
     assert _view_across_the_arm_deg(still) > 60  # the camera of step 1 sees the last step's arm nearly end-on
 
@@ -531,3 +531,13 @@ def test_the_collision_explorer_shows_a_printed_p_c_under_the_floor_where_it_can
     assert z < 0  # the opening case: eq. (16) as printed puts P_C under the floor
     label = next(l for l in explorer.viewer.labels if l["text"].startswith("printed P_C"))
     assert f"{-z:.0f} mm under the floor" in label["text"] and label["position"][2] > 0
+
+
+def test_the_step_explorer_opens_with_a_unit_attract_vector_over_120_px():
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    explorer = W.StepExplorer(scene, cylplan.plan(scene))
+    r = explorer.record()
+    tip = r.point + explorer.unit.value * r.attract / np.linalg.norm(r.attract)
+    length = ms.on_screen_px(explorer.viewer.camera_position, explorer.viewer.camera_target, r.point, tip,
+                             explorer.viewer.height)
+    assert length >= 120, length

@@ -185,9 +185,10 @@ class Viewer(anywidget.AnyWidget):
             ["paper's path; its first collision", ms.css(ms.COLOURS["printed"])]]
         self.legend = self._legend_scene
 
-    def face_arm(self, q) -> None:
-        """Move the camera round to look across the arm's plane at q, the whole scene in view (``camera_for``)."""
-        position, target = ms.camera_for(self._scene(), q)
+    def face_arm(self, q, points=None) -> None:
+        """Move the camera round to look across the arm's plane at q, with ``points`` (mm; default the whole
+        scene) in view (``camera_for``)."""
+        position, target = ms.camera_for(self._scene(), q, points=points)
         self.camera_target = ms.camera_target_local(target)
         self.camera_position = [float(v) for v in position]
         self.apply(ms.camera_commands(position))

@@ -198,9 +198,13 @@ class StepExplorer(widgets.VBox):
     """Scrub through a plan's trace: the arm, the vectors and the events of each step (§6).
 
     The slider counts steps as the planner does, from 1: slider k shows step k.
-    With "camera follows the arm" on (the default) the camera comes round to
-    look across the arm's plane whenever q1 has turned more than
-    ``FOLLOW_AFTER_DEG`` since it last did, so the arm is never seen end-on.
+    With "camera follows the step" on (the default) the camera frames the
+    step's arrows (``FRAME_UNITS`` units of the attract vector round P_h, so
+    the unit attract vector is over 120 px long at the opening view) and
+    looks across the arm's plane; it frames again whenever q1 has turned more
+    than ``FOLLOW_AFTER_DEG`` or P_h has moved more than ``FOLLOW_AFTER_UNITS``
+    units since it last did, so the arm is never seen end-on and the step
+    never leaves the view. Off, the view shows the whole scene and stays put.
     """
 
     def __init__(self, scene, result, height: int = 460):
@@ -212,21 +216,37 @@ class StepExplorer(widgets.VBox):
         self.play = widgets.Play(value=first, min=first, max=last, interval=60, description="play")
         widgets.jslink((self.play, "value"), (self.step, "value"))
         self.show_vectors = vector_toggle()
-        self.follow = widgets.Checkbox(value=True, description="camera follows the arm", indent=False)
+        self.follow = widgets.Checkbox(value=True, description="camera follows the step", indent=False)
         self.unit = slider("mm per unit", 150.0, 120, 400, 10.0, fmt=".0f")
         self.viewer = Viewer(scene, result, height=height)
-        self._faced_q1 = float(np.append(scene.arm.ik(result.trace[0].point), 0.0)[0]) if len(result.trace) else 0.0
+        self._framed: tuple | None = None  # (q1, P_h) where the camera last framed the step
         if _path_is_not_the_fields(result):  # the arm scrubs the field's steps: draw them too
             self.viewer.add_path([r.point for r in result.trace] + [result.points[-1]], "field_path")
         self.readout = readout()
         self._rows = {r.index: k for k, r in enumerate(result.trace)} if len(result.trace) else {}
         self.step.observe(self._changed, "value")
-        self.unit.observe(self._changed, "value")
+        self.unit.observe(self._unit_changed, "value")
         self.show_vectors.observe(lambda change: self.viewer.show_vectors(change["new"]), "value")
         self.follow.observe(self._changed, "value")
         super().__init__([self.viewer, widgets.HBox([self.play, self.step]),
                           widgets.HBox([self.show_vectors, self.follow, self.unit]), self.readout])
         self._changed()
+
+    def _unit_changed(self, _change=None) -> None:
+        if self._framed is not None:
+            self._framed = None  # the frame is so many units round P_h: frame the step again
+        self._changed()
+
+    def _follow(self, q, p_h) -> None:
+        unit = self.unit.value
+        if self._framed is not None:
+            q1, at = self._framed
+            turned = abs(float(q[0]) - q1) > np.radians(FOLLOW_AFTER_DEG)
+            if not turned and np.linalg.norm(p_h - at) <= FOLLOW_AFTER_UNITS * unit:
+                return
+        reach = FRAME_UNITS * unit
+        self.viewer.face_arm(q, points=np.array([p_h - reach, p_h + reach]))
+        self._framed = (float(q[0]), p_h)
 
     def record(self):
         k = self._rows.get(self.step.value)
@@ -238,9 +258,11 @@ class StepExplorer(widgets.VBox):
             self.readout.value = "this plan has no steps"
             return
         q = np.append(self.scene.arm.ik(r.point), 0.0)
-        if self.follow.value and abs(float(q[0]) - self._faced_q1) > np.radians(FOLLOW_AFTER_DEG):
+        if self.follow.value:
+            self._follow(q, np.asarray(r.point, dtype=float))
+        elif self._framed is not None:  # following turned off: the whole scene again
             self.viewer.face_arm(q)
-            self._faced_q1 = float(q[0])
+            self._framed = None
         self.viewer.show_step(r, arm_joints=q, unit_mm=self.unit.value, visible=self.show_vectors.value)
         self.readout.value = table([
             ("step", f"{r.index} of {self.step.max}"), ("P_h", mm(r.point)), ("target", mm(r.target)),
@@ -251,8 +273,9 @@ class StepExplorer(widgets.VBox):
         ])
 
 
-#: degrees q1 may turn before StepExplorer's camera comes round to face the arm again.
+#: degrees q1 may turn, and units of the attract vector P_h may move, before StepExplorer frames the step again.
 FOLLOW_AFTER_DEG = 25.0
+FOLLOW_AFTER_UNITS = 0.8
 #: s of CPU time a replan of ``SceneEditor`` may take before it answers "no path within" it.
 EDITOR_TIME_BUDGET = 0.2
 #: s a replan runs before the readout says "searching…".

@@ -75,7 +75,9 @@ print("sweep_margin = 1 m:", wide.status.value, "after", wide.steps, "steps -",
 # ## Step by step
 # Drag the step slider or press play: the arm, the attract (orange), repel (wine) and
 # resultant (indigo) vectors, and the step's events. The arm walks the field's own steps (the
-# grey tube); the dark tube is the path the plan returns, after the shortcut pass (below).
+# grey tube); the dark tube is the path the plan returns, after the shortcut pass (below). The
+# camera follows the step, close enough to read the arrows; untick "camera follows the step" to
+# see the whole scene.
 
 # %%
 StepExplorer(scene, result)
