@@ -20,7 +20,7 @@ import pytest
 
 import cylplan
 from cylplan.hardware import connect, stop_emulator
-from cylplan.hardware import link as link_module
+from cylplan.hardware import stream_sets
 from cylplan.hardware import protocol as p
 
 from .hardware_helpers import executed, trajectory
@@ -170,10 +170,10 @@ def test_a_line_that_turns_too_noisy_mid_stream_ends_in_the_noise_error_and_no_s
     assert isinstance(error, cylplan.HardwareError), outcome
     text = str(error)
     assert "too noisy" in text, text
-    assert (f"{link_module.NOISE_FAILURES} or more of the last {link_module.NOISE_WINDOW} frames were lost or damaged"
+    assert (f"{stream_sets.NOISE_FAILURES} or more of the last {stream_sets.NOISE_WINDOW} frames were lost or damaged"
             in text), text
     # bounded: the error came within about one window of attempts of the line going bad, not after 1000 per set
-    assert 0 < state["bad_up"] <= 2 * link_module.NOISE_WINDOW, state
+    assert 0 < state["bad_up"] <= 2 * stream_sets.NOISE_WINDOW, state
     last = error.last_acknowledged
     assert isinstance(last, int) and good_frames - 4 - 1 <= last < len(q) - 1, last
     assert f"during set {last + 1}" in text, text

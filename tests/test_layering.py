@@ -54,8 +54,7 @@ def test_no_module_imports_another_modules_private_names():
 
 
 #: Modules and classes still above the sizes below, each with its issue; the list may only shrink.
-STILL_TOO_LONG = {"hardware/link.py": "#24: framing and resends apart from the stream's state machine",
-                  "hardware/link.py:Link": "#24", "widgets/hardware.py:HardwareCell": "#24: the view apart from its states"}
+STILL_TOO_LONG = {"widgets/hardware.py:HardwareCell": "#24: the view apart from its states"}
 MAX_MODULE_LINES = 600  # "about 500": a reader's sitting
 MAX_CLASS_LINES = 300
 
