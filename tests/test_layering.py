@@ -54,7 +54,7 @@ def test_no_module_imports_another_modules_private_names():
 
 
 #: Modules and classes still above the sizes below, each with its issue; the list may only shrink.
-STILL_TOO_LONG = {"widgets/hardware.py:HardwareCell": "#24: the view apart from its states"}
+STILL_TOO_LONG: dict[str, str] = {}  # #24 took the last ones off: Link (wire, streaming) and HardwareCell (its view, its states)
 MAX_MODULE_LINES = 600  # "about 500": a reader's sitting
 MAX_CLASS_LINES = 300
 

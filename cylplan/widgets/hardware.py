@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-import html
+import contextlib
 import threading
 import time
 
 import ipywidgets as widgets
 
 from ..errors import CylplanError, HardwareError
-from ..units import to_degrees
+from .cell_states import MOVING, STATES, move
 from .common import readout as _readout
+from .hardware_view import dry_run_text, estopped_text, readout_html, stream_figure
 
-#: Every state of the cell; ``cell.state`` is one of these.
-STATES = ("idle", "dry run", "refused", "approaching", "streaming", "paused", "stopped", "e-stopped",
-          "e-stop cleared", "completed", "failed")
-_MOVING = ("approaching", "streaming", "paused")
+__all__ = ["HardwareCell", "STATES"]
+
+_MOVING = MOVING
 
 
 class HardwareCell(widgets.VBox):
@@ -27,7 +27,9 @@ class HardwareCell(widgets.VBox):
     are resampled so no joint exceeds its speed limit at ``rate_hz``, and
     checked against the limits before anything is sent.
 
-    A state machine (``state``, one of ``STATES``), said in the readout:
+    A state machine (``state``, one of ``STATES``; the moves it may make are
+    ``cell_states.TRANSITIONS``, checked at every move), said in the readout
+    (``hardware_view``):
 
     - **Stream** (``stream``): a dry run while the box is unticked (it connects,
       checks every set and sends nothing); once ticked, it moves the arm slowly
@@ -60,30 +62,19 @@ class HardwareCell(widgets.VBox):
         self.buttons["E-stop"].button_style = "danger"
         self.progress = widgets.IntProgress(value=0, min=0, max=1, description="sets")
         self.readout = _readout()
-        self.link = None
-        self.run = None
-        self.error = None
-        self.sets = None
-        self.state = "idle"
-        self.text = ""
-        self._thread = None
+        self.run, self.error, self.sets, self.text = None, None, None, ""
         self._lock = threading.RLock()
         self._phase = None          # "approach" or "stream": what the thread was doing
         self._last_shown = 0.0
-        self.buttons["Stream"].on_click(lambda _b: self.stream())
-        self.buttons["Pause"].on_click(lambda _b: self.pause())
-        self.buttons["Resume"].on_click(lambda _b: self.resume())
-        self.buttons["Stop"].on_click(lambda _b: self.stop())
-        self.buttons["E-stop"].on_click(lambda _b: self.estop())
-        self.buttons["Clear e-stop"].on_click(lambda _b: self.clear_estop())
+        for name, press in zip(names, (self.stream, self.pause, self.resume, self.stop, self.estop, self.clear_estop)):
+            self.buttons[name].on_click(lambda _b, press=press: press())
         self.children = [self.workspace_clear, widgets.HBox(list(self.buttons.values())), self.progress, self.readout]
         self._say("idle", f"target: {url}. Press Stream for a dry run: nothing is sent until the box is ticked.")
 
     # ----------------------------------------------------------- readout
     def _say(self, state: str, text: str) -> None:
-        self.state, self.text = state, text
-        head, _, rest = text.partition(":")
-        self.readout.value = f"<b>{html.escape(head)}</b>:{html.escape(rest)}" if rest else html.escape(text)
+        self.state, self.text = move(self.state, state), text
+        self.readout.value = readout_html(text)
 
     def summary(self) -> str:
         """What the cell is doing, as plain text (the readout without its markup)."""
@@ -123,20 +114,18 @@ class HardwareCell(widgets.VBox):
             return False
         return True
 
-    def _dry_run_text(self) -> str:
-        return (f"dry run: {self._total} joint sets at {self.rate_hz:g} Hz would be sent to {self.link.name}; all "
-                "inside the limits and speeds. Nothing was sent. To stream: tick \"the arm's workspace is clear\" "
-                "once it is, then press Stream (or run this cell again).")
-
     def dry_run(self) -> None:
         """Connect and check every set; send nothing, whatever the box says."""
         with self._lock:
             if self.state in _MOVING:
                 self._say(self.state, f"{self.state}: a stream is running; the dry run waits until it ends")
                 return
+            if self.state == "e-stopped":
+                self._estopped_text("Dry run refused: ")
+                return
             self.error = None
             if self._prepare():
-                self._say("dry run", self._dry_run_text())
+                self._say("dry run", dry_run_text(self._total, self.rate_hz, self.link.name))
 
     # ------------------------------------------------------------ stream
     def stream(self, wait: bool = False):
@@ -154,7 +143,7 @@ class HardwareCell(widgets.VBox):
             if not self._prepare():
                 return None
             if not self.workspace_clear.value:
-                self._say("dry run", self._dry_run_text())
+                self._say("dry run", dry_run_text(self._total, self.rate_hz, self.link.name))
                 return None
             self._launch(resume_from=None)
         return self._wait(wait)
@@ -176,14 +165,11 @@ class HardwareCell(widgets.VBox):
     def _wait(self, wait: bool):
         if wait and self._thread is not None:
             self._thread.join()
-            return self.run
-        return None
+        return self.run if wait and self._thread is not None else None
 
     def _progress(self, done) -> None:
-        if done is None:
-            return
         now = time.monotonic()
-        if now - self._last_shown < 0.1 and done < self._total - (self.run.start if self.run else 0):
+        if done is None or (now - self._last_shown < 0.1 and done < self._total - (self.run.start if self.run else 0)):
             return
         self._last_shown = now
         k = self._done()
@@ -270,9 +256,7 @@ class HardwareCell(widgets.VBox):
             self.link.stop()
 
     def _estopped_text(self, prefix: str = "") -> None:
-        self._say("e-stopped", f"{prefix}e-stopped at set {self._done()} of {self._total}: the controller refuses "
-                  "every set. Press Clear e-stop; then tick the box again and press Resume to continue, "
-                  "or Stream to start over")
+        self._say("e-stopped", estopped_text(self._done(), self._total, prefix))
 
     def estop(self) -> None:
         """The E-stop button: works in any state, from any thread; unticks the box."""
@@ -321,47 +305,13 @@ class HardwareCell(widgets.VBox):
     # ------------------------------------------------------------ figure
     def figure(self):
         """Commanded against measured joints once a stream has run; until then the commanded path alone."""
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(10, 6))
-        axes = fig.subplots(2, 2, sharex=True)
-        names = ("q1 (deg)", "q2 (mm)", "q3 (mm)", "q4 (deg)")
-        streamed = self.run is not None and bool(self.run.log)
-        if streamed:
-            times, commanded, measured = self.run.times, self.run.commanded, self.run.measured
-            xlabel = "time (s)"
-        elif self.sets is not None:
-            import numpy as np
-
-            commanded, measured = self.sets, None
-            times = np.arange(len(commanded)) / self.rate_hz
-            xlabel = f"time at {self.rate_hz:g} Hz (s)"
-        else:
-            import numpy as np
-
-            commanded, measured = self.plan.joints, None
-            times = np.arange(len(commanded))
-            xlabel = "joint set"
-        for j, (ax, name) in enumerate(zip(axes.flat, names)):
-            scale = (lambda v: to_degrees(v)) if j in (0, 3) else (lambda v: v)
-            ax.plot(times, scale(commanded[:, j]), label="commanded")
-            if measured is not None:
-                ax.plot(times, scale(measured[:, j]), label="measured (encoders)")
-            ax.set_ylabel(name)
-        axes[0, 0].legend(fontsize=8)
-        for ax in axes[1]:
-            ax.set_xlabel(xlabel)
-        fig.suptitle("real mode: commanded against measured joints" if streamed else
-                     "real mode: the commanded path (nothing streamed yet)")
-        return fig
+        return stream_figure(self.plan, self.sets, self.run, self.rate_hz)
 
     def close(self) -> None:
         """Stop any stream, wait for it, close the link (and the emulator it started)."""
         if self.link is not None and self.state in _MOVING:
-            try:
+            with contextlib.suppress(HardwareError):  # a link already lost has nothing to stop
                 self.link.stop()
-            except HardwareError:
-                pass
         if self._thread is not None:
             self._thread.join(timeout=10)
         if self.link is not None:
