@@ -39,3 +39,17 @@ def test_a_stream_begins_only_by_approaching_from_rest():
 def test_an_unknown_state_is_named():
     with pytest.raises(cs.StateError, match="'flying' is not a state"):
         cs.move("idle", "flying")
+
+
+def test_a_streams_status_moves_only_as_its_table_allows():
+    from cylplan import HardwareError
+    from cylplan.hardware.stream_sets import STREAM_TRANSITIONS, StreamRun
+
+    run = StreamRun()
+    assert run.status == "running" and set(STREAM_TRANSITIONS["running"]) == {"completed", "stopped", "estopped"}
+    run.to("estopped")
+    run.to("estopped")  # an EST seen twice
+    run.to("running")   # resumed after the e-stop was cleared
+    run.to("completed")
+    with pytest.raises(HardwareError, match="from 'completed' to 'running'"):
+        run.to("running")  # a finished stream is not resumed: a new one is started

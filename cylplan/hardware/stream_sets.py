@@ -49,6 +49,13 @@ def check_rate(rate_hz) -> float:
     return check_number("rate_hz", rate_hz, MIN_RATE_HZ, MAX_RATE_HZ)
 
 
+#: A stream's status -> the statuses it may move to (staying is allowed): one table, no I/O, as h11 keeps its
+#: protocol's (``StreamRun.to`` checks every move). A stopped or e-stopped stream may run again (a resume).
+STREAM_TRANSITIONS = {"running": frozenset({"completed", "stopped", "estopped"}),
+                      "stopped": frozenset({"running"}), "estopped": frozenset({"running"}),
+                      "completed": frozenset()}
+
+
 @dataclass
 class StreamRun:
     """What a stream did: how far it got and what the encoders measured on the way."""
@@ -59,6 +66,13 @@ class StreamRun:
     retries: int = 0                        #: frames sent again after a timeout, NAK or damaged reply
     log: list = field(default_factory=list)  #: (index, commanded (4,), measured (4,), seconds since start)
     began: float = 0.0                      #: monotonic time the stream started
+
+    def to(self, status: str) -> None:
+        """Move to ``status`` if ``STREAM_TRANSITIONS`` allows it from this one; else a ``HardwareError`` (a bug)."""
+        if status != self.status and status not in STREAM_TRANSITIONS.get(self.status, ()):
+            raise HardwareError(f"a stream cannot go from {self.status!r} to {status!r}",
+                                last_acknowledged=self.last_acknowledged)
+        self.status = status
 
     @property
     def acknowledged(self) -> int:

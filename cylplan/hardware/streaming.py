@@ -26,7 +26,7 @@ from .wire import Malformed, ints, parse_nak
 
 def run_stream(link, q, rate_hz, start, progress, run) -> StreamRun:
     run = run or StreamRun(start=start)
-    run.status = "running"
+    run.to("running")
     run.began = run.began or time.monotonic()
     link._stop.clear()
     link._pause.clear()
@@ -59,14 +59,14 @@ def run_stream(link, q, rate_hz, start, progress, run) -> StreamRun:
                 break  # e-stopped, or stopped while set k was being resent: it was not acknowledged
             bar(k - start + 1)
         else:
-            run.status = "completed"
+            run.to("completed")
             return run
         if link._estop.is_set() or run.status == "estopped":
-            run.status = "estopped"
+            run.to("estopped")
             link._streaming = False
             link.request("EST", parse=link._last_of)  # make sure the controller heard it
         else:
-            run.status = "stopped"
+            run.to("stopped")
         return run
     finally:
         link._streaming = False
@@ -112,7 +112,7 @@ def _send_set(link, k: int, q_k: np.ndarray, run: StreamRun) -> None:
                 damaged += 1
                 break
             if frame.type == "EST" and link._estop.is_set():
-                run.status = "estopped"
+                run.to("estopped")
                 return
             if frame.seq not in sent:
                 continue  # a late reply to an earlier set
@@ -130,7 +130,7 @@ def _send_set(link, k: int, q_k: np.ndarray, run: StreamRun) -> None:
                 if frame.type == "NAK":
                     reason = parse_nak(frame)
                     if reason == "estop":
-                        run.status = "estopped"
+                        run.to("estopped")
                         return
                     if reason == "checksum":
                         damaged += 1
