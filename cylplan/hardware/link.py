@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import re
-import sys
 import threading
 import time
 
@@ -263,37 +262,6 @@ class Link:
 
     def __exit__(self, *exc):
         self.close()
-
-
-def _progress(progress, total: int):
-    """A progress callback: an ipywidgets bar in a notebook, text on stderr elsewhere, or nothing."""
-    if progress is False or total <= 0:
-        return lambda done: None
-    if callable(progress):
-        return progress
-    try:
-        from IPython import get_ipython
-
-        in_kernel = get_ipython() is not None and "IPKernelApp" in get_ipython().config
-    except ImportError:
-        in_kernel = False
-    if in_kernel:
-        import ipywidgets as widgets
-        from IPython.display import display
-
-        bar = widgets.IntProgress(value=0, min=0, max=total, description="streaming")
-        display(bar)
-
-        def update(done):
-            if done is not None:
-                bar.value = done
-        return update
-    marks = {int(total * f / 10) for f in range(1, 11)}
-
-    def text(done):
-        if done in marks:
-            print(f"streamed {done}/{total} sets", file=sys.stderr)
-    return text
 
 
 BOOT_SECONDS = 3.0
