@@ -20,7 +20,8 @@ import unicodedata
 
 from .errors import CylplanError
 from .planner import Plan, PlannerParams, plan
-from .scene import Scene, check_output_folder, check_output_path, write_text_file
+from .files import check_output_folder, check_output_path, write_text_file
+from .scene import Scene
 from .verify import verify
 
 EXIT_BAD_INPUT = 2

@@ -19,7 +19,7 @@ from typing import Final
 import numpy as np
 
 from .errors import FieldError, shown
-from .scene import json_problem, parse_json, read_text_file, short_path, write_text_file
+from .files import json_problem, parse_json, read_text_file, short_path, write_text_file
 
 
 class Status(str, Enum):
@@ -180,7 +180,7 @@ class Plan:
         return json.dumps(self.to_dict(), indent=1) + "\n"
 
     def save(self, path) -> pathlib.Path:
-        """Write PLAN.json to a regular file (``cylplan.scene.write_text_file``): replaced whole or not at all."""
+        """Write PLAN.json to a regular file (``cylplan.files.write_text_file``): replaced whole or not at all."""
         return write_text_file(path, self.dumps(), "path")
 
     @classmethod

@@ -37,7 +37,7 @@ def test_the_maths_never_imports_the_layers_on_top(module):
 
 @pytest.mark.parametrize("module", ORDER)
 def test_each_step_of_the_chain_imports_only_what_comes_before(module):
-    allowed = set(ORDER[: ORDER.index(module)]) | {"errors", "units", "_kinematics", "obstacles", "scene", "budget"}
+    allowed = set(ORDER[: ORDER.index(module)]) | {"errors", "units", "_kinematics", "obstacles", "scene", "budget", "files"}
     used = {m for m, _ in imports_of(PACKAGE / f"{module}.py")}
     assert used <= allowed | {module}, f"{module} imports {used - allowed}"
 

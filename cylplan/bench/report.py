@@ -38,7 +38,7 @@ OUTPUT_NAMES = ("report.json", "checks.json", "atlas.json", "report.md", "succes
 
 def check_folder(out, field_name: str = "out") -> None:
     """Refuse, before a run, a folder ``write`` could not write into (or a link, device or FIFO in it)."""
-    from ..scene import check_output_folder, check_output_path
+    from ..files import check_output_folder, check_output_path
 
     out = check_output_folder(out, field_name, create=False)
     if out.is_dir():
@@ -52,7 +52,7 @@ def write(run, out, label: str = "", atlas=None, field_name: str = "out") -> lis
     Each file is written as ``plan --out`` writes: atomically, to a new name or a regular file only (a
     symbolic link, device or FIFO in the folder is refused with a ``PathError`` naming ``field_name``).
     """
-    from ..scene import check_output_folder, check_output_path, write_bytes_file, write_text_file
+    from ..files import check_output_folder, check_output_path, write_bytes_file, write_text_file
 
     out = check_output_folder(out, field_name)
     files = {"report.json": json.dumps(report_json(run.machine, run.results), indent=1) + "\n",
