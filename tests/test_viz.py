@@ -16,6 +16,7 @@ from meshcat.path import Path
 
 import cylplan
 from cylplan.viz import figures
+from cylplan.viz import camera
 from cylplan.viz import meshcat_scene as ms
 from cylplan.viz.html import plan_html
 from cylplan.viz.state import SceneState
@@ -187,19 +188,19 @@ def test_camera_frames_the_scene_across_the_arms_plane(six):
     """Within 30 degrees of the arm plane's normal, and every scene point inside the field of view."""
     scene, result = six
     q = result.joints[0]
-    position, target = ms.camera_for(scene, q)
+    position, target = camera.camera_for(scene, q)
     view = (np.asarray(position) - np.asarray(target)) / np.linalg.norm(np.asarray(position) - target)
-    normal = ms.arm_plane_normal(scene.arm, q)
+    normal = camera.arm_plane_normal(scene.arm, q)
     assert np.degrees(np.arccos(abs(view @ normal))) <= 30.0
     # Project every outline point with the camera and check it lands inside the frame.
     right = np.cross([0.0, 0.0, 1.0], view)
     right /= np.linalg.norm(right)
     up = np.cross(view, right)
-    rel = ms.scene_points(scene) / 1000.0 - np.asarray(position)
+    rel = camera.scene_points(scene) / 1000.0 - np.asarray(position)
     depth = -(rel @ view)
-    tan_v = np.tan(np.radians(ms.VERTICAL_FOV_DEG) / 2)
+    tan_v = np.tan(np.radians(camera.VERTICAL_FOV_DEG) / 2)
     assert (depth > 0).all()
-    assert (np.abs(rel @ up) / depth <= tan_v).all() and (np.abs(rel @ right) / depth <= tan_v * ms.ASPECT).all()
+    assert (np.abs(rel @ up) / depth <= tan_v).all() and (np.abs(rel @ right) / depth <= tan_v * camera.ASPECT).all()
     # ... and the scene fills a fair part of it (not the middle third under a large sky).
     assert (np.abs(rel @ up) / depth).max() > 0.8 * tan_v
 
@@ -289,6 +290,6 @@ def test_the_path_is_at_least_4_px_wide_at_the_opening_view(name):
     ahead = np.array([x, -z, y]) - np.array(viewer.camera_position)
     across = np.cross(ahead, [0.0, 0.0, 1.0])
     across *= 2 * ms.PATH_RADIUS / np.linalg.norm(across)
-    widths = [ms.on_screen_px(viewer.camera_position, viewer.camera_target, p, p + across, viewer.height)
+    widths = [camera.on_screen_px(viewer.camera_position, viewer.camera_target, p, p + across, viewer.height)
               for p in result.points]
     assert min(widths) >= 4.0, (name, min(widths))

@@ -11,6 +11,7 @@ import umsgpack
 import cylplan
 from cylplan import widgets as W
 from cylplan.viz import goal_view
+from cylplan.viz import camera
 from cylplan.viz import meshcat_scene as ms
 
 
@@ -482,7 +483,7 @@ def test_a_refusal_whose_rule_does_not_name_the_value_still_shows_it():
 def _view_across_the_arm_deg(explorer) -> float:
     """Angle in top view between the camera's direction and the arm plane's normal (0: across it, 90: end-on)."""
     q = np.append(explorer.scene.arm.ik(explorer.record().point), 0.0)
-    normal = ms.arm_plane_normal(explorer.scene.arm, q)[:2]
+    normal = camera.arm_plane_normal(explorer.scene.arm, q)[:2]
     target = np.array(explorer.viewer.camera_target)  # y-up local frame: world (x, y, z) is (x, z, -y)
     towards = np.array(explorer.viewer.camera_position[:2]) - np.array([target[0], -target[2]])
     cosine = abs(float(normal @ towards)) / float(np.linalg.norm(towards))
@@ -506,7 +507,7 @@ def test_the_vector_explorer_opens_with_a_unit_attract_vector_over_120_px():
     explorer = W.VectorExplorer()
     r = explorer.records["corrected"]
     tip = r.point + explorer.controls["unit"].value * r.attract / np.linalg.norm(r.attract)
-    length = ms.on_screen_px(explorer.viewer.camera_position, explorer.viewer.camera_target, r.point, tip,
+    length = camera.on_screen_px(explorer.viewer.camera_position, explorer.viewer.camera_target, r.point, tip,
                              explorer.viewer.height)
     assert length >= 120, length
 
@@ -538,6 +539,6 @@ def test_the_step_explorer_opens_with_a_unit_attract_vector_over_120_px():
     explorer = W.StepExplorer(scene, cylplan.plan(scene))
     r = explorer.record()
     tip = r.point + explorer.unit.value * r.attract / np.linalg.norm(r.attract)
-    length = ms.on_screen_px(explorer.viewer.camera_position, explorer.viewer.camera_target, r.point, tip,
+    length = camera.on_screen_px(explorer.viewer.camera_position, explorer.viewer.camera_target, r.point, tip,
                              explorer.viewer.height)
     assert length >= 120, length

@@ -70,7 +70,7 @@ def static_html(state: SceneState, title: str = "cylplan", caption: str = "", ta
     page's text alternative, read as the view's description.
     """
     encoded = [base64.b64encode(b).decode("ascii") for b in state.replay()]
-    from .meshcat_scene import camera_target_local
+    from .camera import camera_target_local
 
     return _PAGE.format(title=html_escape.escape(title), caption=html_escape.escape(caption),
                         description=html_escape.escape(description or caption),
@@ -91,7 +91,8 @@ def save_html(path, state: SceneState, title: str = "cylplan", caption: str = ""
 
 def plan_html(scene, plan=None, path=None, fps: int = 30, max_frames: int = 500) -> str:
     """The scene, its path and an animation of the plan as one page; written to ``path`` when given."""
-    from .meshcat_scene import animation_command, camera_for, scene_commands
+    from .camera import camera_for
+    from .meshcat_scene import animation_command, scene_commands
 
     state = SceneState()
     state.apply_all(scene_commands(scene, plan))

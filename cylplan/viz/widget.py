@@ -16,6 +16,7 @@ import anywidget
 import numpy as np
 import traitlets
 
+from . import camera
 from . import meshcat_scene as ms
 from . import words
 from .html import BUNDLE
@@ -72,7 +73,7 @@ class Viewer(anywidget.AnyWidget):
 
     # ------------------------------------------------------------- the API
     def show_scene(self, scene, plan=None, q=None, workspace: bool = True, reframe: bool | None = None,
-                   elevation_deg: float = ms.ELEVATION_DEG, focus=None) -> None:
+                   elevation_deg: float = camera.ELEVATION_DEG, focus=None) -> None:
         """Draw a scene (and a plan's path and markers) from nothing.
 
         The camera is framed on the scene (or on the ``focus`` points, mm) the
@@ -84,12 +85,12 @@ class Viewer(anywidget.AnyWidget):
         if reframe:
             if q is None:
                 q = plan.joints[0] if plan is not None and len(plan.joints) else np.append(scene.arm.ik(scene.start), 0.0)
-            position, target = ms.camera_for(scene, q, elevation_deg=elevation_deg, points=focus)
-            self.camera_target = ms.camera_target_local(target)
+            position, target = camera.camera_for(scene, q, elevation_deg=elevation_deg, points=focus)
+            self.camera_target = camera.camera_target_local(target)
             self.camera_position = [float(v) for v in position]
         self._arrows = {}
         commands = [ms.clear_command()] + ms.scene_commands(scene, plan, q, workspace, camera=False)
-        self.apply(commands + (ms.camera_commands(position) if reframe else []))
+        self.apply(commands + (camera.camera_commands(position) if reframe else []))
         self.labels = ms.obstacle_labels(scene)
         self._virtual_goals_drawn = len(plan.virtual_goals) if plan is not None else 0
         keys = ["obstacle", "start", "goal"] + (["path"] if plan is not None and len(plan.points) > 1 else [])
@@ -188,10 +189,10 @@ class Viewer(anywidget.AnyWidget):
     def face_arm(self, q, points=None) -> None:
         """Move the camera round to look across the arm's plane at q, with ``points`` (mm; default the whole
         scene) in view (``camera_for``)."""
-        position, target = ms.camera_for(self._scene(), q, points=points)
-        self.camera_target = ms.camera_target_local(target)
+        position, target = camera.camera_for(self._scene(), q, points=points)
+        self.camera_target = camera.camera_target_local(target)
         self.camera_position = [float(v) for v in position]
-        self.apply(ms.camera_commands(position))
+        self.apply(camera.camera_commands(position))
 
     def pose(self, q) -> None:
         """Move the arm to joints q = [q1 rad, q2 mm, q3 mm(, q4 rad)]."""

@@ -17,6 +17,7 @@ from ..arm import Arm
 from ..errors import CylplanError
 from ..obstacles import Cylinder
 from ..planner import PlannerParams
+from ..viz import camera
 from ..viz import meshcat_scene as ms
 from ..viz import words
 from ..viz.collision_view import CollisionCase, collision_case, collision_figure
@@ -164,9 +165,9 @@ class CollisionExplorer(widgets.VBox):
             focus = np.array([k.p_h, k.p_g, *k.body, [x - radius, y - radius, 0.0], [x + radius, y + radius, height],
                               [0.0, 0.0, 0.0]])
             focus = np.concatenate([focus - 120.0, focus + 120.0])
-            position, target = ms.camera_for(layout, k.q, elevation_deg=25.0, points=focus)
-            commands += ms.camera_commands(position)
-            self.viewer.camera_target = ms.camera_target_local(target)
+            position, target = camera.camera_for(layout, k.q, elevation_deg=25.0, points=focus)
+            commands += camera.camera_commands(position)
+            self.viewer.camera_target = camera.camera_target_local(target)
         commands += ms.obstacle_commands(layout)
         commands += ms.translucent_cylinder_commands("grown", x, y, 0.0, radius + f, height + f,
                                                      ms.COLOURS["obstacle"], 0.22)
