@@ -176,6 +176,13 @@ def field_loop(run: RunState) -> tuple[Status, str]:
         if outcome == "blocked" or since_best >= run.stall_window:
             reason = "arm blocked" if outcome == "blocked" else "stall"
             run.pending_events.append(reason)
+            if run.escapes == 0 and not run.paper and p.escape and p.bridge_iterations > 0:
+                proof = no_path(run, reachability.FIRST_RESOLUTION_MM)  # no escape can get round a wall
+                if proof is not None:
+                    status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
+                    run.event(f"{reason}: no path exists ({len(proof.walls)} obstacle(s) wall the start in)")
+                    return Status.NO_PATH, _no_path_message(run, proof, status,
+                                                            f"{reason} at step {run.steps}, before any escape")
             if run.paper or not p.escape or run.escapes >= p.max_escapes or not escapes.escape(run):
                 status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
                 return status, f"{reason} at step {run.steps} after {run.escapes} escapes"
@@ -218,11 +225,11 @@ def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:
     return status, message
 
 
-def no_path(run: RunState) -> reachability.Separation | None:
+def no_path(run: RunState, resolutions: tuple[float, ...] = reachability.RESOLUTIONS_MM) -> reachability.Separation | None:
     """The proof that no motion from the start to the goal keeps the margins (``reachability``), or None."""
     goal = run.scene.goal
     q_goal = run.geometry.ik_one(float(goal[0]), float(goal[1]), float(goal[2]))
-    return reachability.separation(run.geometry, run.rows, run.margins, run.q[0], q_goal)
+    return reachability.separation(run.geometry, run.rows, run.margins, run.q[0], q_goal, resolutions)
 
 
 def _no_path_message(run: RunState, proof: reachability.Separation, status: Status, message: str) -> str:

@@ -32,8 +32,8 @@ costs a millisecond, because the arm's height q2 never hurts on the way up:
 
 The proof is one-sided: "apart" is certain, "joined" only means the search
 may succeed, and a column's shrink loses a sliver of free space, so a scene
-is tried at 4 mm, then 1 mm, then 0.25 mm of the largest body motion a
-column allows (``RESOLUTIONS_MM``). It needs the arm never to go below the
+is tried at 4 mm, then 1 mm of the largest body motion a column allows
+(``RESOLUTIONS_MM``). It needs the arm never to go below the
 floor (d1 + q2's lower limit ≥ 0), since below it eq. (18)–(20) test nothing
 and raising the arm would no longer only free it. The claim is about motions
 that keep the margins all the way; the planner proves its motions with
@@ -41,9 +41,11 @@ that keep the margins all the way; the planner proves its motions with
 gap narrower than the margins it could once squeeze through (measured: one
 thin-posts scene in 500, at 9.9 mm of a 10 mm margin). It no longer tries.
 
-``separation`` is run by the planner where the field reaches a dead end,
-before the bridge (``planner.complete``); the plan then ends ``NO_PATH`` with
-the field's path and the obstacles that wall the start in.
+``separation`` is run by the planner at the field's first dead end, at 4 mm
+only (``FIRST_RESOLUTION_MM``, before any escape: ``planner.field_loop``), and
+again at 4 and 1 mm where the field ends in a dead end, before the bridge
+(``planner.complete``); the plan then ends ``NO_PATH`` with the field's path
+and the obstacles that wall the start in.
 """
 
 from __future__ import annotations
@@ -58,7 +60,11 @@ from .arm import ArmGeometry
 from .collision import Joints, Row
 
 #: mm: the largest sideways motion of a body point within one column of q1, tried in turn until one proves.
-RESOLUTIONS_MM: tuple[float, ...] = (4.0, 1.0, 0.25)
+#: (A failed proof costs about 0.3 ms at 4 mm and 1.3 ms at 1 mm, compiled; 0.25 mm would cost 5 ms more and
+#: proved no scene the two did not, over 500 thin-posts and 200 adversarial scenes.)
+RESOLUTIONS_MM: tuple[float, ...] = (4.0, 1.0)
+#: The coarse proof the field loop tries at its first dead end, before any escape.
+FIRST_RESOLUTION_MM: tuple[float, ...] = (4.0,)
 #: Columns at most, whatever the q1 range and reach: bounds the proof's cost (about 1 ms per 1000 columns compiled).
 MAX_COLUMNS: Final = 20_000
 #: The smallest fraction of the margins a proof is made at: below it the start or goal nearly touches an obstacle.
@@ -86,7 +92,7 @@ class Separation:
 
 
 def separation(g: ArmGeometry, rows: list[Row], margins: tuple[float, float, float], q_start: Joints,
-               q_goal: Joints) -> Separation | None:
+               q_goal: Joints, resolutions: tuple[float, ...] = RESOLUTIONS_MM) -> Separation | None:
     """A proof that no motion from q_start to q_goal keeps ``margins`` (F, F_z, F_ee), or None (none found).
 
     Where the start or the goal itself lies nearer an obstacle than the
@@ -105,7 +111,7 @@ def separation(g: ArmGeometry, rows: list[Row], margins: tuple[float, float, flo
         return None
     proof_margins = (margins[0] * kept, margins[1] * kept, margins[2] * kept)
     span = g.q1_high - g.q1_low
-    for resolution in RESOLUTIONS_MM:
+    for resolution in resolutions:
         columns = min(MAX_COLUMNS, max(1, int(math.ceil(span * g.r_outer / (2.0 * resolution)))))
         walls = _apart(g, rows, proof_margins, q_start, q_goal, columns)
         if walls is not None:
