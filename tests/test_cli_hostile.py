@@ -174,12 +174,12 @@ def test_out_replaces_a_regular_file_whole_and_leaves_no_partial(tmp_path, capsy
 
 
 def test_a_write_that_fails_midway_leaves_nothing(tmp_path, monkeypatch):
-    from cylplan import scene as scene_module
+    from cylplan import files as files_module
 
     def broken_fsync(fd):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(scene_module.os, "fsync", broken_fsync)
+    monkeypatch.setattr(files_module.os, "fsync", broken_fsync)
     with pytest.raises(cylplan.errors.PathError, match="No space left"):
         cylplan.Scene.example("paper-six-obstacles").save(tmp_path / "scene.json")
     assert os.listdir(tmp_path) == []

@@ -180,8 +180,8 @@ for label, p in (("field alone", params.replace(escape=False)), ("cylplan", para
 # %% tags=["nbval-check-output"]
 import textwrap
 
-rooms = scene.replace(obstacles=[cylplan.Cylinder(x, y, 25, 900)
-                                 for x, y in [(150, 0), (0, 150), (-150, 0), (0, -150)]])
+posts = [(150, 0), (0, 150), (-150, 0), (0, -150)]
+rooms = scene.replace(obstacles=[cylplan.Cylinder(x, y, 25, 900) for x, y in posts])
 walled = cylplan.plan(rooms, params=params, seed=0)
 print("status:", walled.status.value, "| bridge poses:", walled.bridge_poses,
       "| verify:", "safe" if cylplan.verify(walled, rooms).safe else "PROBLEMS")
