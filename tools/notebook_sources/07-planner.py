@@ -189,7 +189,8 @@ print(textwrap.fill(walled.message, 95))
 
 # %%
 fig = Figure(figsize=(6.5, 6), layout='constrained')
-top_view(rooms, walled, ax=fig.subplots(), title="posts taller than the arm: the start's room has no way out")
+top_view(rooms, walled, ax=fig.subplots(),
+         title="posts taller than the arm: the start's room has no way out")
 fig
 
 # %% [markdown]

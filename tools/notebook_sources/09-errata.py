@@ -141,7 +141,7 @@ errata.counts_figure(f"items 19, 20: arm contacts found, of {contacts}",
                      {"finite segment at z_h + a3": contacts,
                       "eq. (20) with z_rh = z_h + a3": fixed_z_hits,
                       "printed eq. (20)": printed_hits},
-                     [palette.mpl(role) for role in ("corrected", "attract", "printed")])
+                     [palette.mpl(r) for r in ("corrected", "attract", "printed")])
 
 # %% [markdown]
 # ## Item 21: eq. (21)'s q2 step — lowering can never clear a floor-standing cylinder
