@@ -15,8 +15,9 @@ def test_every_state_has_its_moves_and_every_move_ends_in_a_state():
 @pytest.mark.parametrize("state", cs.STATES)
 def test_e_stop_is_reachable_from_every_state_and_only_clearing_leaves_it(state):
     assert state == "e-stopped" or cs.move(state, "e-stopped") == "e-stopped"
-    if state != "e-stopped":
-        assert "e-stopped" not in cs.TRANSITIONS[state] or state != "e-stopped"
+    if state not in ("e-stopped", "e-stop cleared"):
+        with pytest.raises(cs.StateError):
+            cs.move("e-stopped", state)  # nothing leaves e-stopped but clearing it
     assert cs.TRANSITIONS["e-stopped"] == frozenset({"e-stop cleared"})
 
 
