@@ -109,9 +109,9 @@ def smooth(run: RunState) -> int:
 
     Each corner b of the path (``corner_indices``), between corners a and c,
     is replaced by the chord from the path point m points before it to the
-    one m points after it, m first as large as a and c allow and halved
-    until the chord is proven clear (``proven_line``, the same standard as a
-    field step), or too short to matter. A chord across a corner is shorter
+    one m points after it, m first as large as a and c allow, then half that
+    (``SMOOTHING_TRIES_PER_CORNER`` tries), when the chord is proven clear
+    (``proven_line``, the same standard as a field step). A chord across a corner is shorter
     than the two sides it replaces, so the path only shortens. The corners
     are taken from the goal back, so that the indices before them stay valid.
     """
