@@ -11,7 +11,7 @@ HAVE_CC := $(shell command -v cc >/dev/null 2>&1 && echo 1 || echo 0)
 .PHONY: classroom classroom-reset lab test test-fast test-loaded bench sizing demo generate screens assignments clean
 
 # setup.py compiles these with mypyc: an edit reinstalls, so `make test` tests the compiled planner.
-COMPILED_SOURCES := $(addprefix cylplan/,$(addsuffix .py,_kinematics arm collision budget bridge reachability run_state corrected_step paper_step \
+COMPILED_SOURCES := $(addprefix cylplan/,$(addsuffix .py,_kinematics arm collision budget virtual_goal bridge reachability run_state corrected_step paper_step \
   escapes postpass planner))
 
 # The served Lab's settings (overrides.json): widget state is saved with the notebook, so a notebook

@@ -24,6 +24,7 @@ from setuptools import setup
 
 # The planner's loop, the bridge and every module they run per step; plans.py and planner_params.py stay plain Python.
 COMPILED_MODULES = ["cylplan/_kinematics.py", "cylplan/arm.py", "cylplan/collision.py", "cylplan/budget.py",
+                    "cylplan/virtual_goal.py",
                     "cylplan/bridge.py", "cylplan/reachability.py", "cylplan/run_state.py",
                     "cylplan/corrected_step.py", "cylplan/paper_step.py", "cylplan/escapes.py", "cylplan/postpass.py", "cylplan/planner.py"]
 SOURCE_RECORD = "cylplan/_compiled_sources.json"  # read by cylplan/__init__.py

@@ -116,33 +116,43 @@ class ArmGeometry:
         q1 = self.ik_one(x, y, z)[0]
         return self.q1_low - atol <= q1 <= self.q1_high + atol
 
-    def segment_in_workspace(self, a: tuple[float, float, float], b: tuple[float, float, float],
-                             spacing: float) -> bool:
-        """Is every point of the segment a→b in W? Exact closest approach to the axis, then samples ``spacing`` apart.
+    def segment_in_workspace(self, a: tuple[float, float, float], b: tuple[float, float, float]) -> bool:
+        """Is every point of the segment a→b in W? Exact: the ends, the core, and the sector's two edges.
 
-        W's core (r < r_inner) is the one part a segment can cross between two
-        samples unseen, so the closest approach is found exactly; the sector
-        and bands are convex enough for samples (``virtual_goal.segment_in_workspace``).
+        Along a straight line the height is linear and r² convex, so the
+        height band and the outer circle hold wherever they hold at the two
+        ends; the core is the one part a line can cross between two points of
+        W, found by its exact closest approach to the axis. The sector's edges
+        are the half-lines q1 = limit (``crosses_edge``): a segment whose ends
+        are in W leaves the sector only by crossing one of them.
         """
-        dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+        if not (self.in_workspace_one(a[0], a[1], a[2]) and self.in_workspace_one(b[0], b[1], b[2])):
+            return False
+        dx, dy = b[0] - a[0], b[1] - a[1]
         length_sq = dx * dx + dy * dy
         t_star = 0.0 if length_sq == 0.0 else min(max(-(a[0] * dx + a[1] * dy) / length_sq, 0.0), 1.0)
         cx, cy = a[0] + t_star * dx, a[1] + t_star * dy
         if math.sqrt(cx * cx + cy * cy) < self.r_inner - 1e-6:
             return False
-        n = max(2, int(math.ceil(math.sqrt(dx * dx + dy * dy + dz * dz) / spacing)) + 1)
-        # The same samples, coarse ones first: a segment that leaves W mostly does so over a stretch,
-        # which a sample every 64 finds long before a walk from one end would.
-        coarser = 0
-        for stride in (64, 8, 1):
-            for j in range(0, n, stride):
-                if coarser and j % coarser == 0:
-                    continue  # tested at the coarser stride
-                t = j / (n - 1)
-                if not self.in_workspace_one(a[0] + t * dx, a[1] + t * dy, a[2] + t * dz):
-                    return False
-            coarser = stride
-        return True
+        return not (self.crosses_edge(a, b, self.q1_low - ANGLE_TOLERANCE)
+                    or self.crosses_edge(a, b, self.q1_high + ANGLE_TOLERANCE))
+
+    def crosses_edge(self, a: tuple[float, float, float], b: tuple[float, float, float], q1: float) -> bool:
+        """Does the top view of a→b cross the half-line of the points whose q1 is ``q1``, from one side to the other?
+
+        ``ik_one`` inverted: the point of angle q1 and reach s is
+        a2·e(q1) + s·e⊥(q1), e = (cos q1, sin q1), e⊥ = (−sin q1, cos q1),
+        so the edge starts on the circle of radius |a2| and runs along e⊥.
+        """
+        ex, ey = math.cos(q1), math.sin(q1)
+        ox, oy = self.a2 * ex, self.a2 * ey  # where the half-line starts
+        side_a = -ey * (a[1] - oy) - ex * (a[0] - ox)  # cross(e⊥, p − o): > 0 where q1 is just above the edge's
+        side_b = -ey * (b[1] - oy) - ex * (b[0] - ox)
+        if not ((side_a < 0.0 < side_b) or (side_b < 0.0 < side_a)):
+            return False
+        t = side_a / (side_a - side_b)
+        px, py = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+        return -ey * (px - ox) + ex * (py - oy) > 0.0  # on the half-line (s > 0), not on its backward extension
 
 
 @mypyc_attr(native_class=False)  # a plain Python class even when compiled: its checks, its errors

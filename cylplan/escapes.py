@@ -93,4 +93,4 @@ def straight_line_clear(run: RunState, a, b) -> bool:
         for row in run.rows:
             if collision.body_hits_one(body, row, f, f_z, f_ee):
                 return False
-    return g.segment_in_workspace(a3, b3, 2.0)
+    return g.segment_in_workspace(a3, b3)

@@ -43,13 +43,13 @@ from __future__ import annotations
 
 import math
 import time
-from typing import SupportsIndex
+from typing import Final, SupportsIndex
 
 import numpy as np
 
 from . import collision, escapes, postpass, reachability, virtual_goal
 from .arm import Arm
-from .collision import Joints
+from .collision import Joints, distance3
 from .corrected_step import corrected_step
 from .errors import OutOfWorkspace, ParameterError, shown
 from .joints import exact_joint_solve
@@ -101,6 +101,9 @@ def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool, 
     started = time.perf_counter()
     run = RunState(scene, arm, params, seed, cull, cancel)
     status, message = field_loop(run)
+    for event in run.pending_events:  # what the last dead end said ("arm blocked", …): no step follows to carry it
+        run.event(event)
+    run.pending_events = []
     if not run.paper:
         status, message = complete(run, status, message)
     points = np.array(run.points)
@@ -150,6 +153,9 @@ def field_loop(run: RunState) -> tuple[Status, str]:
         return Status.NO_VIRTUAL_GOAL, "the straight line leaves the workspace and no proper virtual goal was found"
     best, since_best = run.distance_to_target(), 0
     p = run.params
+    goal = run.targets[0][0]
+    closest = distance3(goal, run.points[-1])  # the nearest the end effector has come to the goal
+    closest_at_dead_ends: list[float] = []
     while run.steps < run.max_steps:
         if run.budget.spent():
             return stopped(run, f"at step {run.steps}")
@@ -168,6 +174,7 @@ def field_loop(run: RunState) -> tuple[Status, str]:
                 return Status.NO_VIRTUAL_GOAL, "no proper virtual goal toward the next target"
             best, since_best = run.distance_to_target(), 0
             continue
+        closest = min(closest, distance3(goal, run.points[-1]))
         distance = run.distance_to_target()
         if distance < best - 0.5 * run.alpha_near:
             best, since_best = distance, 0
@@ -183,11 +190,35 @@ def field_loop(run: RunState) -> tuple[Status, str]:
                     run.event(f"{reason}: no path exists ({len(proof.walls)} obstacle(s) wall the start in)")
                     return Status.NO_PATH, _no_path_message(run, proof, status,
                                                             f"{reason} at step {run.steps}, before any escape")
+            closest_at_dead_ends.append(closest)
+            if not run.paper and p.escape and p.bridge_iterations > 0 and escapes_futile(closest_at_dead_ends,
+                                                                                         run.alpha_far):
+                status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
+                run.pending_events.append(f"{FUTILE_ESCAPES} escapes brought the arm no nearer the goal")
+                return status, (f"{reason} at step {run.steps} after {run.escapes} escapes, the last "
+                                f"{FUTILE_ESCAPES} no nearer the goal")
             if run.paper or not p.escape or run.escapes >= p.max_escapes or not escapes.escape(run):
                 status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
                 return status, f"{reason} at step {run.steps} after {run.escapes} escapes"
             best, since_best = run.distance_to_target(), 0
     return Status.STEP_LIMIT, f"{run.max_steps} steps taken without reaching the goal"
+
+
+#: Escapes in a row that may bring the end effector no nearer the goal before the bridge takes over.
+FUTILE_ESCAPES: Final = 3
+
+
+def escapes_futile(closest_at_dead_ends: list[float], progress: float) -> bool:
+    """Have the last ``FUTILE_ESCAPES`` escapes failed to bring the end effector ``progress`` mm nearer the goal?
+
+    ``closest_at_dead_ends[k]`` is the nearest the end effector had come to
+    the goal at the k-th dead end. Where escape after escape leads to a dead
+    end no nearer than before (thin posts round the core), more waypoints
+    seldom help and each costs a walk of the field: the bridge is then
+    quicker.
+    """
+    n = len(closest_at_dead_ends)
+    return n > FUTILE_ESCAPES and closest_at_dead_ends[-1] > closest_at_dead_ends[n - 1 - FUTILE_ESCAPES] - progress
 
 
 def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:

@@ -149,7 +149,7 @@ def proven_line(run: RunState, i: int, j: int) -> tuple[list[Vec3], list[Joints]
     for row in run.rows:
         if collision.entry_one(a, d, row, run.ee_margin, run.ee_margin) is not None:
             return None
-    if not g.segment_in_workspace(a, b, 2.0):
+    if not g.segment_in_workspace(a, b):
         return None
     count = max(1, int(math.ceil(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / run.alpha_far)))
     f, f_z, f_ee = run.margins

@@ -10,8 +10,8 @@ the outer boundary (eq. 25) until V_g is "proper" (eq. 26); failing that, move
 m (eq. 27). What is printed, and what is done instead:
 
 * the line test checks only r(t) < r_ib at t-steps of 0.1 (errata item 22):
-  ``segment_in_workspace`` uses the exact closest approach to the axis plus a
-  dense membership test that includes the sector and the height band;
+  ``segment_in_workspace`` is exact: the line's closest approach to the axis,
+  its two ends, and whether it crosses one of the sector's two edges;
 * B is not specified (item 23): the corrected search tries the radial
   direction through m, both top-view perpendiculars and the sector bisector;
 * eq. (26) must also ask that V_g be in W and the arm body at V_g be clear
@@ -61,10 +61,10 @@ def leaves_workspace_paper(arm: Arm, p_h, p_g) -> bool:
     return bool(np.any(np.hypot(points[:, 0], points[:, 1]) < arm.workspace_bounds().r_inner))
 
 
-def segment_in_workspace(arm: Arm, p_a, p_b, spacing: float = 2.0) -> bool:
-    """Is every point of the segment a→b inside W? Exact closest approach to the axis, then dense samples."""
+def segment_in_workspace(arm: Arm, p_a, p_b) -> bool:
+    """Is every point of the segment a→b inside W? Exact (``ArmGeometry.segment_in_workspace``)."""
     return arm.geometry.segment_in_workspace((float(p_a[0]), float(p_a[1]), float(p_a[2])),
-                                             (float(p_b[0]), float(p_b[1]), float(p_b[2])), spacing)
+                                             (float(p_b[0]), float(p_b[1]), float(p_b[2])))
 
 
 def clears_core(arm: Arm, p_a, p_b) -> np.ndarray:
@@ -95,37 +95,14 @@ def is_proper(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, v_g, margins: tupl
 
 def boundary_point(arm: Arm, m, direction) -> np.ndarray | None:
     """B: where the top-view ray from m along ``direction`` meets the outer workspace circle (same z as m)."""
-    m = np.asarray(m, dtype=float)
-    d = np.asarray(direction, dtype=float)[:2]
-    norm = float(np.linalg.norm(d))
-    if norm < 1e-12:
-        return None
-    d = d / norm
-    r_out = arm.workspace_bounds().r_outer
-    b_coef = float(m[:2] @ d)
-    c_coef = float(m[:2] @ m[:2]) - r_out * r_out
-    disc = b_coef * b_coef - c_coef
-    if disc < 0:
-        return None
-    s = -b_coef + math.sqrt(disc)
-    if s <= 0:
-        return None
-    return np.array([m[0] + s * d[0], m[1] + s * d[1], m[2]])
+    b = _boundary_one(arm.workspace_bounds().r_outer, _vec(m), (float(direction[0]), float(direction[1])))
+    return None if b is None else np.array(b)
 
 
 def search_directions(arm: Arm, m, p_h, p_g, paper: bool) -> list[np.ndarray]:
     """Directions from m toward B: radial only (paper); also ±perpendiculars and the sector bisector (corrected)."""
-    m = np.asarray(m, dtype=float)
-    radial = np.array([m[0], m[1], 0.0])
-    if float(np.linalg.norm(radial[:2])) < 1e-9:
-        radial = np.array([1.0, 0.0, 0.0])
-    if paper:
-        return [radial]
-    along = np.asarray(p_g, dtype=float) - np.asarray(p_h, dtype=float)
-    perpendicular = np.array([-along[1], along[0], 0.0])
-    q1_middle = 0.5 * sum(arm.q1_limits)
-    bisector = arm.fk([q1_middle, 0.0, 0.5 * sum(arm.q3_limits)])
-    return [radial, perpendicular, -perpendicular, np.array([bisector[0], bisector[1], 0.0])]
+    directions = _directions_one(_vec(m), _vec(p_h), _vec(p_g), _bisector(arm))
+    return [np.array([d[0], d[1], 0.0]) for d in (directions[:1] if paper else directions)]
 
 
 class Draws(Protocol):
@@ -141,58 +118,109 @@ def find_virtual_goal(arm: Arm, obstacle_array: np.ndarray, p_h, p_g, rng: Draws
 
     Returns the first proper V_g, or None when none is found after
     ``random_tries`` new midpoints (then the plan ends NO_VIRTUAL_GOAL).
+    The search runs on plain floats (``search_candidates``, ``first_proper``):
+    a failed one tests 8,000 candidates, where numpy's cost per call would
+    be most of the time.
     """
-    t_values = np.arange(t_step, 1.0 + 1e-9, t_step)
+    g = arm.geometry
+    h, goal = _vec(p_h), _vec(p_g)
+    t_values: list[float] = np.arange(t_step, 1.0 + 1e-9, t_step).tolist()
+    bisector = _bisector(arm)
+    rows = [_row(r) for r in obstacle_array.tolist()]
     for attempt in range(random_tries + 1):
         if attempt == 0:
-            m = midpoint(p_h, p_g)
+            m: Vec3 = (0.5 * (h[0] + goal[0]), 0.5 * (h[1] + goal[1]), 0.5 * (h[2] + goal[2]))  # eq. (24)
         else:
             n_d = float(rng.uniform(0.05, 0.95))
-            m = moved_midpoint_paper(p_h, p_g, n_d) if paper else moved_midpoint(p_h, p_g, n_d)
-        lines = [line_points(m, b, t_values) for b in (boundary_point(arm, m, d)
-                                                        for d in search_directions(arm, m, p_h, p_g, paper))
-                 if b is not None]
-        if not lines:
-            continue
-        candidates = np.concatenate(lines)  # every search line of this m, in order: the first proper one wins
+            m = (_vec(moved_midpoint_paper(p_h, p_g, n_d)) if paper else
+                 (h[0] + n_d * (goal[0] - h[0]), h[1] + n_d * (goal[1] - h[1]), h[2] + n_d * (goal[2] - h[2])))
+        directions = _directions_one(m, h, goal, bisector)
         if paper:
-            for v_g in candidates:
-                if is_proper_paper(arm, obstacle_array, p_h, p_g, v_g):
-                    return v_g
+            for c in search_candidates(g.r_outer, m, directions[:1], t_values):
+                if is_proper_paper(arm, obstacle_array, p_h, p_g, np.array(c)):
+                    return np.array(c)
             continue
-        found = first_proper(arm.geometry, [_row(r) for r in obstacle_array.tolist()], _vec(p_h), _vec(p_g),
-                             candidates.tolist(), margins)
+        found = first_proper(g, rows, h, goal, m, directions, t_values, margins)
         if found is not None:
             return np.array(found)
     return None
 
 
-def first_proper(g: ArmGeometry, rows: list[Row], p_h: Vec3, p_g: Vec3, candidates: list[list[float]],
-                 margins: tuple[float, float, float]) -> Vec3 | None:
-    """The first candidate that is a proper V_g by corrected eq. (26), in order, or None.
+def search_candidates(r_outer: float, m: Vec3, directions: list[tuple[float, float]],
+                      t_values: list[float]) -> list[Vec3]:
+    """The points of every search line m→B (eq. 25) at parameters ``t_values``, line after line, in order."""
+    out: list[Vec3] = []
+    for d in directions:
+        b = _boundary_one(r_outer, m, d)
+        if b is None:
+            continue
+        for t in t_values:
+            out.append((m[0] + t * (b[0] - m[0]), m[1] + t * (b[1] - m[1]), m[2] + t * (b[2] - m[2])))
+    return out
 
-    One candidate at a time, cheapest test first, so the search stops at the
-    first proper one: in W, neither line P_h→V_g nor V_g→P_g through the core,
-    the arm body at V_g clear by the margins, both lines in W (``is_proper``).
+
+def _boundary_one(r_out: float, m: Vec3, direction: tuple[float, float]) -> Vec3 | None:
+    """``boundary_point`` on plain floats."""
+    norm = math.sqrt(direction[0] * direction[0] + direction[1] * direction[1])
+    if norm < 1e-12:
+        return None
+    dx, dy = direction[0] / norm, direction[1] / norm
+    b_coef = m[0] * dx + m[1] * dy
+    c_coef = (m[0] * m[0] + m[1] * m[1]) - r_out * r_out
+    disc = b_coef * b_coef - c_coef
+    if disc < 0:
+        return None
+    s = -b_coef + math.sqrt(disc)
+    if s <= 0:
+        return None
+    return (m[0] + s * dx, m[1] + s * dy, m[2])
+
+
+def _directions_one(m: Vec3, p_h: Vec3, p_g: Vec3, bisector: tuple[float, float]) -> list[tuple[float, float]]:
+    """``search_directions`` (corrected) on plain floats, top view: radial, ±perpendicular, the sector bisector."""
+    radial = (m[0], m[1]) if math.sqrt(m[0] * m[0] + m[1] * m[1]) >= 1e-9 else (1.0, 0.0)
+    along = (p_g[0] - p_h[0], p_g[1] - p_h[1])
+    return [radial, (-along[1], along[0]), (along[1], -along[0]), bisector]
+
+
+def _bisector(arm: Arm) -> tuple[float, float]:
+    """Top view of the end effector at the middle of q1's and q3's ranges: the sector's bisector direction."""
+    point = arm.fk([0.5 * sum(arm.q1_limits), 0.0, 0.5 * sum(arm.q3_limits)])
+    return (float(point[0]), float(point[1]))
+
+
+def first_proper(g: ArmGeometry, rows: list[Row], p_h: Vec3, p_g: Vec3, m: Vec3,
+                 directions: list[tuple[float, float]], t_values: list[float],
+                 margins: tuple[float, float, float]) -> Vec3 | None:
+    """The first point of the search lines from m (``search_candidates``, in order) that is a proper V_g, or None.
+
+    Proper is corrected eq. (26) (``is_proper``): neither line P_h→V_g nor
+    V_g→P_g through the core, V_g in W, the arm body at V_g clear by the
+    margins, both lines in W. The candidates are made and tested one at a
+    time, cheapest test first, so the search stops at the first proper one.
     """
     f, f_z, f_ee = margins
-    for c in candidates:
-        v: Vec3 = (c[0], c[1], c[2])
-        if not g.in_workspace_one(v[0], v[1], v[2]):
+    for d in directions:
+        b = _boundary_one(g.r_outer, m, d)
+        if b is None:
             continue
-        if not (_clears_core_one(g.r_inner, p_h, v) and _clears_core_one(g.r_inner, v, p_g)):
-            continue
-        q = g.ik_one(v[0], v[1], v[2])
-        body = body_one(g, q[0], q[1], q[2])
-        hit = False
-        for row in rows:
-            if body_hits_one(body, row, f, f_z, f_ee):
-                hit = True
-                break
-        if hit:
-            continue
-        if g.segment_in_workspace(p_h, v, 2.0) and g.segment_in_workspace(v, p_g, 2.0):
-            return v
+        for t in t_values:
+            v: Vec3 = (m[0] + t * (b[0] - m[0]), m[1] + t * (b[1] - m[1]), m[2] + t * (b[2] - m[2]))
+            if not (_clears_core_one(g.r_inner, p_h, v) and _clears_core_one(g.r_inner, v, p_g)):
+                continue
+            if not g.in_workspace_one(v[0], v[1], v[2]):
+                continue
+            q = g.ik_one(v[0], v[1], v[2])
+            body = body_one(g, q[0], q[1], q[2])
+            hit = False
+            for row in rows:
+                if body_hits_one(body, row, f, f_z, f_ee):
+                    hit = True
+                    break
+            if hit:
+                continue
+            if g.segment_in_workspace(p_h, v) and g.segment_in_workspace(v, p_g):
+                return v
     return None
 
 

@@ -7,7 +7,7 @@ import pytest
 
 import cylplan
 from cylplan.bench.scenes import thin_posts_scene
-from cylplan import PlannerParams, Status
+from cylplan import PlannerParams, Status, planner
 
 
 def _safe_but_short(report):
@@ -269,6 +269,30 @@ def test_thin_posts_that_stall_the_field_are_bridged():
         assert cylplan.verify(result, scene).ok
         bridged += result.bridge_poses > 0
     assert bridged  # the set does need the bridge somewhere
+
+
+def test_escapes_that_bring_the_arm_no_nearer_the_goal_give_way_to_the_bridge():
+    scene = thin_posts_scene(4)  # the field dead-ends behind the posts, escape after escape, no nearer the goal
+    result = cylplan.plan(scene, seed=4)
+    assert result.status is Status.REACHED and result.bridge_poses > 0
+    assert f"the last {planner.FUTILE_ESCAPES} no nearer the goal" in result.message
+    assert result.escapes < PlannerParams().max_escapes
+    assert cylplan.verify(result, scene).ok
+    events = [e for step in result.trace for e in step.events]
+    assert f"{planner.FUTILE_ESCAPES} escapes brought the arm no nearer the goal" in events
+    # Without a bridge to hand over to, the field keeps its escapes to the last one.
+    field_only = cylplan.plan(scene, params=PlannerParams(bridge_iterations=0), seed=4)
+    assert field_only.escapes == PlannerParams().max_escapes and "no nearer" not in field_only.message
+
+
+def test_escapes_are_futile_only_after_enough_of_them_made_no_progress():
+    k = planner.FUTILE_ESCAPES
+    stuck = [100.0] * (k + 1)
+    assert planner.escapes_futile(stuck, 12.0)
+    assert not planner.escapes_futile(stuck[:k], 12.0)  # too few escapes yet to judge
+    improving = [100.0 - 13.0 * j for j in range(k + 1)]
+    assert not planner.escapes_futile(improving, 12.0)  # each escape gained more than the step
+    assert planner.escapes_futile([100.0] + [95.0] * k, 12.0)  # 5 mm over k escapes is not progress
 
 
 def test_the_shortcut_pass_shortens_and_keeps_the_field_s_steps():

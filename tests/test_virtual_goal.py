@@ -50,6 +50,36 @@ def test_segment_in_workspace_agrees_with_dense_sampling_on_random_segments(rng)
     assert np.mean([e == d for e, d in verdicts]) > 0.99
 
 
+ARMS = [ARM, cylplan.Arm(a2=-30.0), cylplan.Arm(a2=0.0), cylplan.Arm(q1_limits=(-1.0, 1.0)),
+        cylplan.Arm(a2=45.0, q1_limits=(0.0, float(np.radians(359.5)))), cylplan.Arm(q1_limits=(-3.1, 3.1))]
+
+
+@given(st.sampled_from(range(len(ARMS))), st.tuples(*(st.floats(-1, 1),) * 6))
+def test_exact_segment_test_agrees_with_dense_sampling_for_any_arm(k, u):
+    # Ends anywhere in the joint limits of six arms (a2 < 0, a2 = 0, sectors of 115°, 190°, 355° and 359.5°):
+    # the exact test passes a segment exactly when 20,001 samples along it are all in W.
+    arm = ARMS[k]
+    q = arm.limits[:3, 0] + (np.array(u).reshape(2, 3) + 1) / 2 * (arm.limits[:3, 1] - arm.limits[:3, 0])
+    a_end, b_end = arm.fk(q)
+    inside = arm.in_workspace(vg.line_points(a_end, b_end, np.linspace(0, 1, 20001))).all()
+    assert vg.segment_in_workspace(arm, a_end, b_end) == inside
+
+
+def test_exact_segment_test_sees_a_sliver_of_the_gap_samples_step_over():
+    arm = cylplan.Arm(q1_limits=(0.0, float(np.radians(359.9))))  # a gap of 0.1° in q1
+    g = arm.geometry
+    p = g.fk_one(float(np.radians(359.95)), 200.0, 50.0)  # in the gap, 0.16 mm from either edge at this reach
+    assert not arm.in_workspace(np.array(p))
+    # A chord through p, across the gap, its ends 20 mm away on either side: 2 mm samples step over the gap.
+    e = np.array([p[0], p[1]]) / np.hypot(p[0], p[1])
+    across = np.array([-e[1], e[0], 0.0])
+    a_end, b_end = np.array(p) - 20 * across, np.array(p) + 20 * across
+    assert arm.in_workspace(a_end) and arm.in_workspace(b_end)
+    samples = vg.line_points(a_end, b_end, np.linspace(0, 1, 20))  # about 2 mm apart, none in the gap
+    assert arm.in_workspace(samples).all()
+    assert not vg.segment_in_workspace(arm, a_end, b_end)
+
+
 def test_virtual_goal_found_for_the_paper_scene_is_proper():
     scene = cylplan.Scene.example("paper-virtual-goal")
     rows = scene.obstacle_array
@@ -76,18 +106,23 @@ def test_vectorised_core_test_is_a_necessary_condition(rng):
 
 
 
-def test_first_proper_is_the_first_candidate_is_proper_accepts():
+def test_first_proper_is_the_first_point_of_the_search_lines_is_proper_accepts():
     scene = cylplan.Scene.example("paper-virtual-goal")
     rows = scene.obstacle_array
     rng = np.random.default_rng(9)
     b = ARM.workspace_bounds()
-    skipped = 0
-    for _ in range(30):
-        candidates = rng.uniform([-b.r_outer, -b.r_outer, b.z_min], [b.r_outer, b.r_outer, b.z_max], size=(40, 3))
-        proper = [vg.is_proper(ARM, rows, scene.start, scene.goal, c, MARGINS) for c in candidates]
-        found = vg.first_proper(ARM.geometry, [tuple(r) for r in rows.tolist()], tuple(scene.start),
-                                tuple(scene.goal), candidates.tolist(), MARGINS)
-        expected = next((tuple(c) for c, ok in zip(candidates, proper) if ok), None)
+    g = ARM.geometry
+    t_values = np.arange(0.05, 1.0 + 1e-9, 0.05).tolist()
+    skipped = found_some = 0
+    for _ in range(60):
+        m = tuple(rng.uniform([-b.r_outer, -b.r_outer, b.z_min], [b.r_outer, b.r_outer, b.z_max]).tolist())
+        directions = [tuple(d) for d in rng.normal(size=(4, 2)).tolist()]
+        candidates = vg.search_candidates(g.r_outer, m, directions, t_values)
+        proper = [vg.is_proper(ARM, rows, scene.start, scene.goal, np.array(c), MARGINS) for c in candidates]
+        found = vg.first_proper(g, [tuple(r) for r in rows.tolist()], tuple(scene.start), tuple(scene.goal), m,
+                                directions, t_values, MARGINS)
+        expected = next((c for c, ok in zip(candidates, proper) if ok), None)
         assert found == expected
         skipped += proper.index(True) if True in proper else len(proper)
-    assert skipped > 30  # improper candidates came first, often: the order is tested, not only the first
+        found_some += found is not None
+    assert skipped > 30 and found_some > 5  # improper points came first, often: the order is tested, not only the first

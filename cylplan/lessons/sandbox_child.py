@@ -360,10 +360,10 @@ def _preload(tools, package_dir):
     return package
 
 
-def _segment_in_workspace(arm, p_a, p_b, spacing=2.0):
+def _segment_in_workspace(arm, p_a, p_b):
     """cylplan.virtual_goal.segment_in_workspace, as the check provides it (the arm's own exact test)."""
     return arm.geometry.segment_in_workspace((float(p_a[0]), float(p_a[1]), float(p_a[2])),
-                                             (float(p_b[0]), float(p_b[1]), float(p_b[2])), spacing)
+                                             (float(p_b[0]), float(p_b[1]), float(p_b[2])))
 
 
 class _NotGraded:
