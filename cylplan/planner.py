@@ -257,10 +257,18 @@ def complete(run: RunState, status: Status, message: str) -> tuple[Status, str]:
 
 
 def no_path(run: RunState, resolutions: tuple[float, ...] = reachability.RESOLUTIONS_MM) -> reachability.Separation | None:
-    """The proof that no motion from the start to the goal keeps the margins (``reachability``), or None."""
+    """The proof that no motion from the start to the goal keeps the margins (``reachability``), or None.
+
+    The answer depends on the scene alone, so a resolution at which it
+    already failed in this run is not tried again.
+    """
+    untried = tuple(r for r in resolutions if r not in run.proofs_tried)
+    if not untried:
+        return None
+    run.proofs_tried.extend(untried)
     goal = run.scene.goal
     q_goal = run.geometry.ik_one(float(goal[0]), float(goal[1]), float(goal[2]))
-    return reachability.separation(run.geometry, run.rows, run.margins, run.q[0], q_goal, resolutions)
+    return reachability.separation(run.geometry, run.rows, run.margins, run.q[0], q_goal, untried)
 
 
 def _no_path_message(run: RunState, proof: reachability.Separation, status: Status, message: str) -> str:

@@ -54,6 +54,7 @@ class RunState:
         self.bridge_poses: int = 0
         self.clearance_of_last: float = 0.0  # clearance the last pose is known to keep (the start: none known)
         self.pending_events: list[str] = []
+        self.proofs_tried: list[float] = []  # mm: resolutions at which no_path already failed (it cannot change)
         margins = params.margins
         self.margins: tuple[float, float, float] = margins
         # The parameters the inner loop reads, as typed attributes (PlannerParams is a plain Python class).
