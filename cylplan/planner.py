@@ -107,8 +107,9 @@ def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool, 
     if not run.paper:
         status, message = complete(run, status, message)
     points = np.array(run.points)
+    solved = solved_joints(run)
     try:
-        joints = exact_joint_solve(arm, points)  # §5-1: the exact solve, not eq. (28)-(30)
+        joints = np.array(solved) if solved is not None else exact_joint_solve(arm, points)
     except OutOfWorkspace:  # only the printed pipeline steps outside W: its path is kept for study
         status, message, joints = _left_workspace(arm, points)
     status, message, points, joints = _guard(arm, scene, params, status, message, points, joints)
@@ -116,6 +117,22 @@ def _plan(scene: Scene, arm: Arm, params: PlannerParams, seed: int, cull: bool, 
                 trace=run.trace, steps=run.steps, seconds=time.perf_counter() - started,
                 mode=params.mode, message=message, escapes=run.escapes, bridge_poses=run.bridge_poses,
                 cpu_seconds=run.budget.used())
+
+
+def solved_joints(run: RunState) -> list[tuple[float, float, float, float]] | None:
+    """``joints.exact_joint_solve`` of the path (§5-1: the exact solve, not eq. 28–30) on plain floats, q4 = 0.
+
+    None where a point lies outside W: the numpy solve then says which and why.
+    """
+    g = run.geometry
+    out: list[tuple[float, float, float, float]] = []
+    for p in run.points:
+        if not g.in_workspace_one(p[0], p[1], p[2]):
+            return None
+        q = g.ik_one(p[0], p[1], p[2])
+        q1, q2, q3 = g.clip_one(q[0], q[1], q[2])  # a point on W's edge lands exactly on the limit
+        out.append((q1, q2, q3, 0.0))
+    return out
 
 
 def field_at(scene: Scene, p_h, target=None, params: PlannerParams | None = None,

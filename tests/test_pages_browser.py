@@ -129,7 +129,23 @@ def check_slider_keys(page, box) -> None:
     assert handle.get_attribute("aria-valuenow") != value, f"ArrowRight did not move the slider {name!r}"
 
 
-# Every pair of shown labels of one viewer, and each label with the legend, whose boxes intersect (1 px slack).
+def check_typed_value(page, control_text: str, typed: str) -> None:
+    """A number typed into a slider's readout (Enter) is the value the slider keeps, as typed."""
+    slider = page.locator(".widget-slider", has=page.get_by_text(control_text, exact=True)).last
+    readout = slider.locator(".widget-readout")
+    readout.scroll_into_view_if_needed()
+    readout.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type(typed)
+    page.keyboard.press("Enter")
+    deadline = time.time() + 10
+    while time.time() < deadline and float(readout.inner_text()) != float(typed):
+        time.sleep(0.2)
+    assert float(readout.inner_text()) == float(typed), f"typed {typed} into {control_text!r}, kept {readout.inner_text()}"
+
+
+# Every pair of shown labels of one viewer, and each label with the legend, whose boxes intersect (1 px slack),
+# and every label that covers the point it names.
 LABEL_OVERLAPS = """() => {
   const out = [];
   const cut = (a, b) => a.left < b.right - 1 && b.left < a.right - 1 && a.top < b.bottom - 1 && b.top < a.bottom - 1;
@@ -140,9 +156,43 @@ LABEL_OVERLAPS = """() => {
     if (legend && legend.style.display !== 'none') boxes.push(['(legend)', legend.getBoundingClientRect()]);
     for (let i = 0; i < boxes.length; i++) for (let j = i + 1; j < boxes.length; j++)
       if (cut(boxes[i][1], boxes[j][1])) out.push(`viewer ${k}: ${boxes[i][0]} / ${boxes[j][0]}`);
+    spans.filter(s => s.dataset.point).forEach(s => {  // nor the point it names (3 px round it)
+      const [x, y] = s.dataset.point.split(',').map(Number), origin = s.offsetParent.getBoundingClientRect();
+      const point = {left: origin.left + x - 3, right: origin.left + x + 3, top: origin.top + y - 3, bottom: origin.top + y + 3};
+      if (cut(s.getBoundingClientRect(), point)) out.push(`viewer ${k}: ${s.textContent} covers its point`);
+    });
   });
   return out;
 }"""
+
+
+# How much of each viewer's width and height the scene fills on screen: every vertex of every shown object but
+# the floor, projected by the viewer's own camera (three.js), its box over the canvas (1: edge to edge).
+SCENE_FILL = """async () => {
+  const THREE = (await window.__cylplanMeshCat).THREE;
+  return [...document.querySelectorAll('.cylplan-viewer')].map(frame => {
+    const viewer = frame.cylplanViewer;
+    if (!viewer) return null;
+    viewer.scene.updateMatrixWorld(true);
+    viewer.camera.updateMatrixWorld();
+    const shown = (o) => { for (let a = o; a; a = a.parent) if (!a.visible || a.name === 'floor') return false; return true; };
+    const low = [Infinity, Infinity], high = [-Infinity, -Infinity], p = new THREE.Vector3();
+    viewer.scene.traverse(o => {
+      const at = o.geometry && o.geometry.attributes && o.geometry.attributes.position;
+      if (!at || !(o.isMesh || o.isLine || o.isPoints) || !shown(o)) return;
+      for (let i = 0; i < at.count; i++) {
+        p.fromBufferAttribute(at, i).applyMatrix4(o.matrixWorld).project(viewer.camera);
+        if (p.z < -1 || p.z > 1) continue;
+        low[0] = Math.min(low[0], p.x); low[1] = Math.min(low[1], p.y);
+        high[0] = Math.max(high[0], p.x); high[1] = Math.max(high[1], p.y);
+      }
+    });
+    return [(high[0] - low[0]) / 2, (high[1] - low[1]) / 2];
+  });
+}"""
+
+#: The least share of a viewer's width or height the scene fills at its opening view (issue #23).
+MIN_SCENE_FILL = 0.6
 
 
 LEGEND_SWATCHES = """(k) => {
@@ -189,8 +239,11 @@ def check_page(page, stem: str) -> None:
     blurred = page.evaluate("() => [...document.querySelectorAll('.cylplan-viewer')]"
                             ".filter(f => f.dataset.resolution !== 'full').length")
     assert not blurred, f"{stem}: {blurred} view(s) still at the half resolution of a drag, long after it"
+    fills = page.evaluate(SCENE_FILL)
+    small = [(k, fill) for k, fill in enumerate(fills) if fill is not None and max(fill) < MIN_SCENE_FILL]
+    assert not small, f"{stem}: the scene fills less than {MIN_SCENE_FILL:.0%} of a view's width or height: {small}"
     overlapping = page.evaluate(LABEL_OVERLAPS)
-    assert not overlapping, f"{stem}: 3-D labels overlap one another or the legend: {overlapping}"
+    assert not overlapping, f"{stem}: 3-D labels overlap one another, the legend or their points: {overlapping}"
     check_legends_seen_with_colour_blindness(page, stem)
     alts = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output img')].map(i => i.alt || i.title)")
     assert all(len(alt) > 40 for alt in alts), f"{stem}: a figure without a text alternative: {alts}"
@@ -209,6 +262,8 @@ def check_page(page, stem: str) -> None:
         check_slider_keys(page, explorer_of(page, viewers.count() - 1, "show vectors")[1])
     elif stem[:2] == "04":
         check_vector_toggles(page, 0, has_mode=False)
+    elif stem[:2] == "05":
+        check_typed_value(page, "goal x (mm)", "-160")
     elif stem[:2] == "07":
         index = next(k for k in range(viewers.count())
                      if page.locator(".widget-vbox", has=viewers.nth(k)).filter(

@@ -41,6 +41,13 @@ def test_every_arrow_path_and_marker_keeps_3_to_1_against_the_floor_and_white():
             assert palette.contrast(palette.COLOURS[role], background) >= palette.MIN_CONTRAST, (role, name)
 
 
+def test_the_light_arm_is_outlined_at_3_to_1_against_every_ground_and_its_own_fill():
+    edges = palette.COLOURS["arm_edges"]
+    for ground in (*palette.BACKGROUNDS.values(), palette.COLOURS["arm"], palette.COLOURS["drop"]):
+        assert palette.contrast(edges, ground) >= palette.MIN_CONTRAST, hex(ground)
+    assert palette.contrast(palette.COLOURS["arm"], palette.BACKGROUNDS["white"]) < palette.MIN_CONTRAST  # why
+
+
 def test_the_fullest_3d_legend_is_readable_and_distinct():
     scene = cylplan.Scene.example("paper-virtual-goal")
     result = cylplan.plan(scene)

@@ -171,6 +171,25 @@ def test_scene_editor_opens_on_the_exact_scene(six):
     assert editor.scene.obstacles == scene.obstacles and editor.replans == 1  # picking replans nothing
 
 
+def test_a_typed_value_is_kept_as_typed_once_the_student_moves_a_slider():
+    scene = cylplan.Scene.example("paper-virtual-goal")
+    explorer = W.VirtualGoalExplorer(scene)
+    x = explorer.controls["x"]
+    start = x.value
+    assert start != round(start) and x.min != round(x.min)  # the scene's exact value, on a grid through it
+    # Typing -160 into the readout: the frontend snaps it to its grid through the scene's value and sends that.
+    k = round((-160.0 - x.min) / x.step)
+    x.set_state({"value": x.min + k * x.step})
+    assert x.value == -160.0 and abs(x.value - explorer.goal()[0]) < 1e-12
+    assert x.min == round(x.min) and x.max == round(x.max)  # whole millimetres from now on
+    x.set_state({"value": -150.0})
+    assert x.value == -150.0
+    # Pointing it at a preset puts the grid back through that exact value, and moves nothing else.
+    explorer.show_preset(next(iter(explorer.presets)))
+    preset_x = explorer.presets[next(iter(explorer.presets))][0]
+    assert x.value == preset_x and abs((x.value - x.min) / x.step - round((x.value - x.min) / x.step)) < 1e-9
+
+
 def test_scene_editor_messages_round_their_numbers(six):
     scene, _ = six
     editor = W.SceneEditor(scene)

@@ -90,9 +90,10 @@ def camera_for(scene, q, aspect: float = ASPECT, elevation_deg: float = ELEVATIO
     return _m(target + distance * back), _m(target)
 
 
-def on_screen_px(position_m, target_local, a_mm, b_mm, height_px: float) -> float:
-    """Pixels between world points a and b (mm) in a view ``height_px`` tall, the camera at ``position_m``
-    (world metres) looking at ``target_local`` (``camera_target_local``'s frame), as three.js projects them.
+def projected_px(position_m, target_local, points_mm, height_px: float) -> np.ndarray:
+    """Screen positions (N, 2) in pixels from the view's centre (x right, y up) of world points (N, 3) in mm,
+    the camera at ``position_m`` (world metres) looking at ``target_local`` (``camera_target_local``'s frame),
+    as three.js projects them.
 
     three.js keeps the vertical field of view (``VERTICAL_FOV_DEG``) whatever the view's width, so the
     scale in pixels is height_px / (2 tan(fov/2)) per unit of distance over depth.
@@ -104,12 +105,21 @@ def on_screen_px(position_m, target_local, a_mm, b_mm, height_px: float) -> floa
     right /= np.linalg.norm(right)
     up = np.cross(right, ahead)
     scale = 0.5 * height_px / np.tan(np.radians(VERTICAL_FOV_DEG) / 2)
+    v = _m(np.asarray(points_mm, dtype=float).reshape(-1, 3)) - camera
+    return np.column_stack([v @ right, v @ up]) * scale / (v @ ahead)[:, None]
 
-    def projected(p_mm):
-        v = _m(np.asarray(p_mm, dtype=float)) - camera
-        return np.array([v @ right, v @ up]) * scale / (v @ ahead)
 
-    return float(np.linalg.norm(projected(b_mm) - projected(a_mm)))
+def on_screen_px(position_m, target_local, a_mm, b_mm, height_px: float) -> float:
+    """Pixels between world points a and b (mm) on screen (``projected_px``)."""
+    a, b = projected_px(position_m, target_local, [a_mm, b_mm], height_px)
+    return float(np.linalg.norm(b - a))
+
+
+def screen_fill(position_m, target_local, points_mm, width_px: float, height_px: float) -> tuple[float, float]:
+    """How much of a view's width and height the points' on-screen box fills (1.0: edge to edge; more: cut off)."""
+    xy = projected_px(position_m, target_local, points_mm, height_px)
+    extent = xy.max(axis=0) - xy.min(axis=0)
+    return float(extent[0] / width_px), float(extent[1] / height_px)
 
 
 def camera_target_local(target_m) -> list:

@@ -137,8 +137,13 @@ def collision_figure(k: CollisionCase, fig=None):
     else:
         side.text(0.02, 0.02, f"the obstacle is {abs(offset) - radius:.0f} mm beside the arm's plane",
                   transform=side.transAxes, fontsize=8)
-    side.plot([s(p_o2), s(p_rh)], [p_rh[2], p_rh[2]], color=mpl("arm"), lw=5, label="arm at z_h + a3")
-    side.plot([s(p_rh), s(p_h)], [p_rh[2], p_h[2]], color=mpl("drop"), lw=3, label="gripper drop")
+    from matplotlib import patheffects
+
+    outlined = [patheffects.Stroke(linewidth=7, foreground=mpl("arm_edges")), patheffects.Normal()]  # 3:1 edges
+    side.plot([s(p_o2), s(p_rh)], [p_rh[2], p_rh[2]], color=mpl("arm"), lw=5, label="arm at z_h + a3",
+              path_effects=outlined)
+    side.plot([s(p_rh), s(p_h)], [p_rh[2], p_h[2]], color=mpl("drop"), lw=3, label="gripper drop",
+              path_effects=[patheffects.Stroke(linewidth=5, foreground=mpl("arm_edges")), patheffects.Normal()])
     side.plot([s(p_o2), s(p_rh)], [p_h[2], p_h[2]], color=mpl("printed"), lw=2, ls="--", label="printed eq. (20): z_h")
     if k.escape:
         lift = k.escape[0]

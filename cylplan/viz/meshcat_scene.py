@@ -122,8 +122,20 @@ def arm_commands(arm) -> list:
         SetObject(g.Box([float(_m(LINK_WIDTH)), float(_m(LINK_WIDTH)), 1.0]), _material(COLOURS["arm"]), _path(ROOT, "arm", "arm")),
         SetObject(g.Box(_m([20.0, 20.0, max(arm.a3, 1.0)]).tolist()), _material(COLOURS["drop"]), _path(ROOT, "arm", "drop")),
         SetObject(g.Box(_m([30.0, 60.0, 12.0]).tolist()), _material(COLOURS["gripper"]), _path(ROOT, "arm", "gripper")),
+        _edges_command("arm_edges", [float(_m(LINK_WIDTH)), float(_m(LINK_WIDTH)), 1.0]),
+        _edges_command("drop_edges", _m([20.0, 20.0, max(arm.a3, 1.0)]).tolist()),
     ]
     return commands
+
+
+def _edges_command(name: str, size) -> SetObject:
+    """The 12 edges of a centred box ``size`` (metres) in dark sand: the light arm's outline, 3:1 on any ground."""
+    half = np.asarray(size, dtype=float) / 2
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * half
+    pairs = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]  # differ in one axis
+    vertices = corners[np.array(pairs).ravel()].T.astype(np.float32)
+    return SetObject(g.LineSegments(g.PointsGeometry(vertices), g.LineBasicMaterial(color=COLOURS["arm_edges"])),
+                     path=_path(ROOT, "arm", name))
 
 
 def link_transforms(arm, q) -> dict[str, np.ndarray]:
@@ -140,7 +152,7 @@ def link_transforms(arm, q) -> dict[str, np.ndarray]:
     drop[:3, :3] = t2[:3, :3] @ np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]])  # turn with q1, stay vertical
     gripper = _to_metres(arm.transform(q))
     gripper = gripper @ _translation([6.0, 0.0, 0.0])  # hang just below P_h (frame 4's x points down at q4 = 0)
-    return {"carriage": t2, "arm": t2 @ bar, "drop": drop, "gripper": gripper}
+    return {"carriage": t2, "arm": t2 @ bar, "drop": drop, "gripper": gripper, "arm_edges": t2 @ bar, "drop_edges": drop}
 
 
 def arm_pose_commands(arm, q) -> list:

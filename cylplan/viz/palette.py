@@ -30,8 +30,10 @@ COLOURS = {
     "attract": 0xA56A00, "repel": 0x882255, "resultant": 0x332288, "step": 0x357E98,
     "printed": 0xCC5500, "corrected": 0x357E98,
     # the scene itself: never in a legend, never the only carrier of a meaning. The arm is sand, lighter than
-    # every vector and path, so that an arrow drawn beside it (attract's orange) never reads as part of it.
-    "column": 0x8C8C8C, "carriage": 0x6E6E6E, "arm": 0xDDCC77, "drop": 0xBBAA55, "gripper": 0x2F2F2F,
+    # every vector and path, so that an arrow drawn beside it (attract's orange) never reads as part of it;
+    # its edges are dark sand, 3:1 and more against white, the floor and the sand, so its shape reads too.
+    "column": 0x8C8C8C, "carriage": 0x6E6E6E, "arm": 0xDDCC77, "drop": 0xBBAA55, "arm_edges": 0x524410,
+    "gripper": 0x2F2F2F,
     "workspace": 0x8C8C8C, "floor": 0xE4E4E4, "floor_grid": 0xB4B4B4,
 }
 #: The backgrounds legend swatches, arrows and paths are seen against: a legend's white, the viewer's floor.
@@ -112,7 +114,7 @@ def figure(roles=None):
     from matplotlib.figure import Figure
 
     roles = list(roles or [k for k in COLOURS if k not in ("floor", "floor_grid", "column", "carriage", "gripper",
-                                                              "workspace", "arm", "drop")])
+                                                              "workspace", "arm", "drop", "arm_edges")])
     fig = Figure(figsize=(7.5, 0.32 * len(roles) + 0.9), layout="constrained")
     ax = fig.subplots()
     for column, vision in enumerate(VISIONS):

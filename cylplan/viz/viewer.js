@@ -206,6 +206,7 @@ async function render({ model, el }) {
   };
   let alive = true;
   const overlaps = (a, b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
+  const LABEL_GAP = 6; // px between a label and its point: a marker's top half stays in view
   const placeLabels = () => {
     if (!alive) return;
     requestAnimationFrame(placeLabels);
@@ -222,22 +223,24 @@ async function render({ model, el }) {
       // An "edge" label whose point is out of view stays at the view's edge, on the side where the point is.
       const edge = !visible && item.edge;
       item.span.style.display = visible || edge ? "block" : "none";
-      if (visible) shown.push({ item, x: ((p.x + 1) / 2) * w, y: ((1 - p.y) / 2) * h });
+      if (visible) shown.push({ item, x: ((p.x + 1) / 2) * w, y: ((1 - p.y) / 2) * h, named: true });
       if (edge) {
         const s = (p.z < 1 ? 1 : -1) / Math.max(Math.abs(p.x), Math.abs(p.y), 1e-9);
         const ex = Math.max(-0.8, Math.min(0.8, p.x * s)), ey = Math.max(-0.8, Math.min(0.8, p.y * s));
-        shown.push({ item, x: ((ex + 1) / 2) * w, y: ((1 - ey) / 2) * h });
+        shown.push({ item, x: ((ex + 1) / 2) * w, y: ((1 - ey) / 2) * h, named: false });
       }
     }
     const taken = legend.style.display === "none" ? [] : [{ x0: legend.offsetLeft, y0: legend.offsetTop,
       x1: legend.offsetLeft + legend.offsetWidth, y1: legend.offsetTop + legend.offsetHeight }];
     shown.sort((a, b) => a.y - b.y);
-    for (const { item, x, y } of shown) {
+    for (const { item, x, y, named } of shown) {
       const sw = item.span.offsetWidth, sh = item.span.offsetHeight;
       const cx = Math.max(sw / 2 + 4, Math.min(w - sw / 2 - 4, x)); // the whole label inside the view
-      const box = { x0: cx - sw / 2, x1: cx + sw / 2, y0: y - sh, y1: y };
-      for (let tries = 0; tries < taken.length + 1; tries += 1) {
-        const hit = taken.find((b) => overlaps(b, box));
+      const box = { x0: cx - sw / 2, x1: cx + sw / 2, y0: y - LABEL_GAP - sh, y1: y - LABEL_GAP };
+      // The point a label names stays uncovered: the label sits above it, or wholly below it when pushed.
+      const point = named ? { x0: x - LABEL_GAP, x1: x + LABEL_GAP, y0: y - LABEL_GAP, y1: y + LABEL_GAP } : null;
+      for (let tries = 0; tries < taken.length + 2; tries += 1) {
+        const hit = taken.find((b) => overlaps(b, box)) || (point && overlaps(point, box) ? point : null);
         if (!hit) break;
         const down = hit.y1 - box.y0 + 1;
         box.y0 += down;
@@ -245,7 +248,8 @@ async function render({ model, el }) {
       }
       item.span.style.left = `${cx}px`;
       item.span.style.top = `${box.y1}px`;
-      item.span.dataset.moved = box.y1 > y + 0.5 ? "1" : "0";
+      item.span.dataset.moved = box.y1 > y - LABEL_GAP + 0.5 ? "1" : "0";
+      item.span.dataset.point = named ? `${x},${y}` : "";
       taken.push(box);
     }
     frame.dataset.labelsPlaced = String(Number(frame.dataset.labelsPlaced || 0) + 1);

@@ -3,8 +3,9 @@
 A slider's frontend snaps its value to ``min + k·step``. ``slider`` puts that
 grid through the starting value, so showing a widget never moves the scene;
 ``regrid`` does the same when a slider is pointed at another value (another
-obstacle). Messages round every long number, so a student reads "-359.8 mm",
-not "-359.80000000000001".
+obstacle). From the student's first move on, the grid is the whole steps
+(``StepSlider``), so a typed −160 stays −160. Messages round every long
+number, so a student reads "-359.8 mm", not "-359.80000000000001".
 """
 
 from __future__ import annotations
@@ -28,13 +29,45 @@ def _grid(value: float, low: float, high: float, step: float) -> tuple[float, fl
     return value - below * step, value + above * step
 
 
-def slider(description: str, value, low, high, step, fmt: str = ".1f") -> widgets.FloatSlider:
-    """A FloatSlider whose grid passes through ``value``: the frontend shows it without snapping it."""
+class StepSlider(widgets.FloatSlider):
+    """A FloatSlider on a grid through its exact starting value until the student moves it, then on whole steps.
+
+    The scene's own numbers (an obstacle at x = −359.8 mm) are shown unmoved.
+    The frontend can only send values on its grid, so once the student moves
+    the slider (a drag, a key, a typed number) the grid becomes the multiples
+    of ``step`` within the range, and the value the frontend sent is rounded
+    onto it: a typed −160 arrives as −160.2 on the old grid and is kept as −160.
+    """
+
+    def set_state(self, sync_data):
+        if "value" in sync_data and not self.on_whole_steps():
+            low, high = (self.bounds[0], self.bounds[1]) if self.bounds else (self.min, self.max)
+            step = float(self.step)
+            lo, hi = math.ceil(low / step - 1e-9) * step, math.floor(high / step + 1e-9) * step
+            moved = min(max(round(float(sync_data["value"]) / step) * step, lo), hi)
+            with self.hold_trait_notifications():
+                self.min, self.max = min(lo, self.min), max(hi, self.max)
+                self.value = moved
+                self.min, self.max = lo, hi
+            sync_data = {k: v for k, v in sync_data.items() if k != "value"}
+        super().set_state(sync_data)
+
+    def on_whole_steps(self) -> bool:
+        """Is the grid min + k·step the multiples of ``step`` (a student moved it since it was last pointed)?"""
+        return abs(self.min / self.step - round(self.min / self.step)) < 1e-9
+
+    bounds: tuple[float, float] | None = None  #: the range asked for, before the grid was put through a value
+
+
+def slider(description: str, value, low, high, step, fmt: str = ".1f") -> StepSlider:
+    """A slider whose grid passes through ``value`` (``StepSlider``): the frontend shows it without snapping it."""
     value = float(value)
     lo, hi = _grid(value, float(low), float(high), float(step))
-    return widgets.FloatSlider(value=value, min=lo, max=hi, step=step, description=description,
-                               readout_format=fmt, continuous_update=True, style={"description_width": "10em"},
-                               layout=widgets.Layout(**LAYOUT))
+    control = StepSlider(value=value, min=lo, max=hi, step=step, description=description,
+                         readout_format=fmt, continuous_update=True, style={"description_width": "10em"},
+                         layout=widgets.Layout(**LAYOUT))
+    control.bounds = (float(low), float(high))
+    return control
 
 
 def regrid(control: widgets.FloatSlider, value: float, low: float, high: float) -> None:
@@ -45,6 +78,8 @@ def regrid(control: widgets.FloatSlider, value: float, low: float, high: float) 
         control.max = max(hi, control.max)
         control.value = float(value)
         control.min, control.max = lo, hi
+    if isinstance(control, StepSlider):
+        control.bounds = (float(low), float(high))
 
 
 def readout() -> widgets.HTML:

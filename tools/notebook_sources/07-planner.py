@@ -134,8 +134,9 @@ fig
 #   Once a path is found, each of its corners is joined to the farthest later corner that a
 #   straight, proven-clear line can reach, and then each corner left is cut by a proven chord
 #   (the smoothing step). `shortcut=False` keeps the field's own path.
-# - **The bridge.** Where the field reaches a dead end with its escapes spent, or finds no
-#   virtual goal (a goal "the long way round" a wide q1 sector), a joint-space RRT-Connect
+# - **The bridge.** Where the field reaches a dead end with its escapes spent (or after three
+#   escapes in a row that brought it no nearer the goal), or finds no virtual goal (a goal
+#   "the long way round" a wide q1 sector), a joint-space RRT-Connect
 #   joins the field's path to the goal. Joint motions between poses inside the limits stay in
 #   W, so no virtual goal is needed. The message and the trace's events say when it ran.
 
