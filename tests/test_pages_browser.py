@@ -138,10 +138,13 @@ def check_typed_value(page, control_text: str, typed: str) -> None:
     page.keyboard.press("Control+A")
     page.keyboard.type(typed)
     page.keyboard.press("Enter")
+    def kept() -> float:  # the readout writes a minus sign, not a hyphen
+        return float(readout.inner_text().replace("\u2212", "-"))
+
     deadline = time.time() + 10
-    while time.time() < deadline and float(readout.inner_text()) != float(typed):
+    while time.time() < deadline and kept() != float(typed):
         time.sleep(0.2)
-    assert float(readout.inner_text()) == float(typed), f"typed {typed} into {control_text!r}, kept {readout.inner_text()}"
+    assert kept() == float(typed), f"typed {typed} into {control_text!r}, kept {readout.inner_text()}"
 
 
 # Every pair of shown labels of one viewer, and each label with the legend, whose boxes intersect (1 px slack),
@@ -169,8 +172,10 @@ LABEL_OVERLAPS = """() => {
 # How much of each viewer's width and height the scene fills on screen: every vertex of every shown object but
 # the floor, projected by the viewer's own camera (three.js), its box over the canvas (1: edge to edge).
 SCENE_FILL = """async () => {
+  const frames = [...document.querySelectorAll('.cylplan-viewer')];
+  if (!frames.length) return [];
   const THREE = (await window.__cylplanMeshCat).THREE;
-  return [...document.querySelectorAll('.cylplan-viewer')].map(frame => {
+  return frames.map(frame => {
     const viewer = frame.cylplanViewer;
     if (!viewer) return null;
     viewer.scene.updateMatrixWorld(true);

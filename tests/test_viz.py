@@ -281,6 +281,16 @@ def test_every_viewer_says_what_it_shows_and_the_words_follow_the_scene():
 
 
 @pytest.mark.parametrize("name", cylplan.Scene.examples())
+def test_the_scene_fills_at_least_60_percent_of_the_opening_view(name):
+    """What check_page measures in Chromium, here in the kernel: the drawn scene's on-screen box at the opening view."""
+    scene = cylplan.Scene.example(name)
+    viewer = Viewer(scene, cylplan.plan(scene))
+    width, height = camera.screen_fill(viewer.camera_position, viewer.camera_target, camera.scene_points(scene),
+                                       camera.ASPECT * viewer.height, viewer.height)
+    assert max(width, height) >= 0.6 and max(width, height) <= 1.0, (name, width, height)  # all of it in view, too
+
+
+@pytest.mark.parametrize("name", cylplan.Scene.examples())
 def test_the_path_is_at_least_4_px_wide_at_the_opening_view(name):
     """Legible at the opening view: the path's tube, projected as three.js does, is 4 px wide or more."""
     scene = cylplan.Scene.example(name)
