@@ -117,7 +117,7 @@ class ArmGeometry:
         return self.q1_low - atol <= q1 <= self.q1_high + atol
 
     def segment_in_workspace(self, a: tuple[float, float, float], b: tuple[float, float, float]) -> bool:
-        """Is every point of the segment a→b in W? Exact: the ends, the core, and the sector's two edges.
+        """Is every point of the segment a→b in W (§2-2)? Exact, where eq. (24)–(26) sample (errata item 22).
 
         Along a straight line the height is linear and r² convex, so the
         height band and the outer circle hold wherever they hold at the two

@@ -211,7 +211,8 @@ def field_loop(run: RunState) -> tuple[Status, str]:
             if not run.paper and p.escape and p.bridge_iterations > 0 and escapes_futile(closest_at_dead_ends,
                                                                                          run.alpha_far):
                 status = Status.ARM_BLOCKED if outcome == "blocked" else Status.LOCAL_MINIMUM
-                run.pending_events.append(f"{FUTILE_ESCAPES} escapes brought the arm no nearer the goal")
+                run.pending_events.append(f"{FUTILE_ESCAPES} escapes brought the arm less than {run.alpha_far:g} mm "
+                                          "nearer the goal")
                 return status, (f"{reason} at step {run.steps} after {run.escapes} escapes, the last "
                                 f"{FUTILE_ESCAPES} no nearer the goal")
             if run.paper or not p.escape or run.escapes >= p.max_escapes or not escapes.escape(run):

@@ -155,12 +155,17 @@ def search_candidates(r_outer: float, m: Vec3, directions: list[tuple[float, flo
         if b is None:
             continue
         for t in t_values:
-            out.append((m[0] + t * (b[0] - m[0]), m[1] + t * (b[1] - m[1]), m[2] + t * (b[2] - m[2])))
+            out.append(_line_point(m, b, t))
     return out
 
 
+def _line_point(a: Vec3, b: Vec3, t: float) -> Vec3:
+    """[X] = [X_a] + [ΔX]·t (eq. 25) for one t, on plain floats (``line_points``)."""
+    return (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]))
+
+
 def _boundary_one(r_out: float, m: Vec3, direction: tuple[float, float]) -> Vec3 | None:
-    """``boundary_point`` on plain floats."""
+    """``boundary_point`` (B of eq. 25) on plain floats."""
     norm = math.sqrt(direction[0] * direction[0] + direction[1] * direction[1])
     if norm < 1e-12:
         return None
@@ -177,7 +182,8 @@ def _boundary_one(r_out: float, m: Vec3, direction: tuple[float, float]) -> Vec3
 
 
 def _directions_one(m: Vec3, p_h: Vec3, p_g: Vec3, bisector: tuple[float, float]) -> list[tuple[float, float]]:
-    """``search_directions`` (corrected) on plain floats, top view: radial, ±perpendicular, the sector bisector."""
+    """``search_directions`` (corrected, errata item 23) on plain floats, top view: radial, ±perpendicular,
+    the sector bisector."""
     radial = (m[0], m[1]) if math.sqrt(m[0] * m[0] + m[1] * m[1]) >= 1e-9 else (1.0, 0.0)
     along = (p_g[0] - p_h[0], p_g[1] - p_h[1])
     return [radial, (-along[1], along[0]), (along[1], -along[0]), bisector]
@@ -205,7 +211,7 @@ def first_proper(g: ArmGeometry, rows: list[Row], p_h: Vec3, p_g: Vec3, m: Vec3,
         if b is None:
             continue
         for t in t_values:
-            v: Vec3 = (m[0] + t * (b[0] - m[0]), m[1] + t * (b[1] - m[1]), m[2] + t * (b[2] - m[2]))
+            v = _line_point(m, b, t)
             if not (_clears_core_one(g.r_inner, p_h, v) and _clears_core_one(g.r_inner, v, p_g)):
                 continue
             if not g.in_workspace_one(v[0], v[1], v[2]):

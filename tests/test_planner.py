@@ -279,7 +279,7 @@ def test_escapes_that_bring_the_arm_no_nearer_the_goal_give_way_to_the_bridge():
     assert result.escapes < PlannerParams().max_escapes
     assert cylplan.verify(result, scene).ok
     events = [e for step in result.trace for e in step.events]
-    assert f"{planner.FUTILE_ESCAPES} escapes brought the arm no nearer the goal" in events
+    assert f"{planner.FUTILE_ESCAPES} escapes brought the arm less than 12 mm nearer the goal" in events
     # Without a bridge to hand over to, the field keeps its escapes to the last one.
     field_only = cylplan.plan(scene, params=PlannerParams(bridge_iterations=0), seed=4)
     assert field_only.escapes == PlannerParams().max_escapes and "no nearer" not in field_only.message

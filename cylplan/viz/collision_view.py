@@ -139,11 +139,13 @@ def collision_figure(k: CollisionCase, fig=None):
                   transform=side.transAxes, fontsize=8)
     from matplotlib import patheffects
 
-    outlined = [patheffects.Stroke(linewidth=7, foreground=mpl("arm_edges")), patheffects.Normal()]  # 3:1 edges
+    def outlined(width: float) -> list:  # the light arm's dark edges, 3:1 on any ground (palette "arm_edges")
+        return [patheffects.Stroke(linewidth=width + 2, foreground=mpl("arm_edges")), patheffects.Normal()]
+
     side.plot([s(p_o2), s(p_rh)], [p_rh[2], p_rh[2]], color=mpl("arm"), lw=5, label="arm at z_h + a3",
-              path_effects=outlined)
+              path_effects=outlined(5))
     side.plot([s(p_rh), s(p_h)], [p_rh[2], p_h[2]], color=mpl("drop"), lw=3, label="gripper drop",
-              path_effects=[patheffects.Stroke(linewidth=5, foreground=mpl("arm_edges")), patheffects.Normal()])
+              path_effects=outlined(3))
     side.plot([s(p_o2), s(p_rh)], [p_h[2], p_h[2]], color=mpl("printed"), lw=2, ls="--", label="printed eq. (20): z_h")
     if k.escape:
         lift = k.escape[0]

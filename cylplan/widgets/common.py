@@ -39,24 +39,20 @@ class StepSlider(widgets.FloatSlider):
     onto it: a typed −160 arrives as −160.2 on the old grid and is kept as −160.
     """
 
+    bounds: tuple[float, float] | None = None  #: the range asked for, before the grid was put through a value
+
     def set_state(self, sync_data):
         if "value" in sync_data and not self.on_whole_steps():
-            low, high = (self.bounds[0], self.bounds[1]) if self.bounds else (self.min, self.max)
+            low, high = self.bounds or (self.min, self.max)
             step = float(self.step)
             lo, hi = math.ceil(low / step - 1e-9) * step, math.floor(high / step + 1e-9) * step
-            moved = min(max(round(float(sync_data["value"]) / step) * step, lo), hi)
-            with self.hold_trait_notifications():
-                self.min, self.max = min(lo, self.min), max(hi, self.max)
-                self.value = moved
-                self.min, self.max = lo, hi
+            _move_grid(self, min(max(round(float(sync_data["value"]) / step) * step, lo), hi), lo, hi)
             sync_data = {k: v for k, v in sync_data.items() if k != "value"}
         super().set_state(sync_data)
 
     def on_whole_steps(self) -> bool:
         """Is the grid min + k·step the multiples of ``step`` (a student moved it since it was last pointed)?"""
         return abs(self.min / self.step - round(self.min / self.step)) < 1e-9
-
-    bounds: tuple[float, float] | None = None  #: the range asked for, before the grid was put through a value
 
 
 def slider(description: str, value, low, high, step, fmt: str = ".1f") -> StepSlider:
@@ -72,14 +68,18 @@ def slider(description: str, value, low, high, step, fmt: str = ".1f") -> StepSl
 
 def regrid(control: widgets.FloatSlider, value: float, low: float, high: float) -> None:
     """Point a slider at another value, moving its grid so that the value is on it."""
-    lo, hi = _grid(float(value), float(low), float(high), float(control.step))
+    _move_grid(control, float(value), *_grid(float(value), float(low), float(high), float(control.step)))
+    if isinstance(control, StepSlider):
+        control.bounds = (float(low), float(high))
+
+
+def _move_grid(control: widgets.FloatSlider, value: float, lo: float, hi: float) -> None:
+    """Set a slider to ``value`` on the range [lo, hi] in one notification."""
     with control.hold_trait_notifications():
         control.min = min(lo, control.min)  # widen first: setting min above the old value would clamp it
         control.max = max(hi, control.max)
-        control.value = float(value)
+        control.value = value
         control.min, control.max = lo, hi
-    if isinstance(control, StepSlider):
-        control.bounds = (float(low), float(high))
 
 
 def readout() -> widgets.HTML:
