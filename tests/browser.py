@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
 import pathlib
 import shutil
@@ -124,7 +125,7 @@ def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
     process = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.time() + 60
+        deadline = time.time() + 180
         while time.time() < deadline:
             try:
                 urllib.request.urlopen(f"{url}/api/status?token={token}", timeout=2)
@@ -134,7 +135,7 @@ def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
                     raise RuntimeError("jupyter lab exited: " + (root / "jupyter.log").read_text()[-2000:]) from None
                 time.sleep(0.5)
         else:
-            raise RuntimeError("jupyter lab did not start in 60 s")
+            raise RuntimeError("jupyter lab did not start in 180 s")
         yield url, token
     finally:
         end_process(process)
@@ -167,8 +168,8 @@ def open_and_run(page, url: str, token: str, notebook: str, ui: str = "lab") -> 
     """Open a notebook in JupyterLab (``ui="lab"``) or Notebook 7 (``ui="notebook"``), wait for its kernel, run all cells."""
     page.goto(f"{url}/lab/tree/{notebook}?reset&token={token}" if ui == "lab"
               else f"{url}/notebooks/{notebook}?token={token}")
-    page.wait_for_selector(".jp-Notebook", timeout=60_000)
-    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
+    page.wait_for_selector(".jp-Notebook", timeout=SLOW_MS)
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=SLOW_MS)
     accept_kernel_dialog(page)
     run_all_cells(page)
 
@@ -217,9 +218,55 @@ def run_all_cells(page, tries: int = 5) -> None:
 
 
 # ------------------------------------------------------------ notebooks in the page
-def run_notebook(page, url: str, token: str, name: str, timeout_ms: int = 180_000) -> None:
-    """Open a notebook in JupyterLab, Run All, and wait until every cell ran and every viewer got its scene."""
-    open_and_run(page, url, token, name)
+# A loaded machine (the suite beside a test, or CPU hogs) renders late: waits are long, never a measure.
+SLOW_MS = 300_000
+
+
+def open_from_file_browser(page, name: str, timeout_ms: int = SLOW_MS) -> None:
+    """Open notebook ``name`` in the Lab this page shows, as a student does: double-click it in the file browser.
+
+    No page load: loading JupyterLab again costs Chromium about 7 s of CPU on these machines, more than
+    running most notebooks. (Its kernel starts as the notebook opens, as in any Lab.)
+    """
+    browser_panel = page.locator("#filebrowser")
+    browser_panel.wait_for(state="attached", timeout=timeout_ms)
+    if not browser_panel.is_visible():  # the side bar was closed: open the file browser again
+        page.locator(".jp-SideBar .lm-TabBar-tab[data-id='filebrowser']").first.click()
+    page.locator(".jp-DirListing-itemText", has_text=name).first.dblclick(timeout=timeout_ms)
+    page.wait_for_function("(n) => document.querySelector('.jp-mod-current .lm-TabBar-tabLabel')?.textContent === n",
+                           arg=name, timeout=timeout_ms)
+    page.locator(".jp-NotebookPanel:not(.lm-mod-hidden) .jp-Notebook-ExecutionIndicator[data-status='idle']") \
+        .first.wait_for(timeout=timeout_ms)
+    accept_kernel_dialog(page)
+
+
+def close_tabs(page) -> None:
+    """Close every document tab of the Lab, discarding changes: a notebook that ran is not saved by the tests."""
+    tabs = page.locator(".lm-DockPanel-tabBar .lm-TabBar-tab .lm-TabBar-tabCloseIcon")  # the Launcher has none
+    for _ in range(50):
+        if not tabs.count():
+            return
+        tabs.first.click()
+        discard = page.locator(".jp-Dialog button", has_text="Discard")
+        try:
+            discard.first.click(timeout=2_000)
+        except Exception:  # noqa: BLE001 - no dialog: the tab closed
+            pass
+    raise AssertionError(f"the Lab's tabs would not close: {tabs.count()} left")
+
+
+def shut_down_kernels(url: str, token: str) -> None:
+    """End every session of the server at ``url`` (and so its kernel), through its REST API."""
+    headers = {"Authorization": f"token {token}"}
+    with urllib.request.urlopen(urllib.request.Request(f"{url}/api/sessions", headers=headers), timeout=60) as reply:
+        sessions = json.loads(reply.read())
+    for session in sessions:
+        request = urllib.request.Request(f"{url}/api/sessions/{session['id']}", method="DELETE", headers=headers)
+        urllib.request.urlopen(request, timeout=60).close()
+
+
+def wait_until_run_and_shown(page, timeout_ms: int = SLOW_MS) -> None:
+    """Every code cell ran (a count in its prompt) and every 3-D viewer got its scene."""
     page.wait_for_function(
         "() => { const p = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')].map(e => e.textContent);"
         " return p.length > 0 && p.every(t => /\\[[0-9]+\\]/.test(t)); }", timeout=timeout_ms)
@@ -227,6 +274,16 @@ def run_notebook(page, url: str, token: str, name: str, timeout_ms: int = 180_00
         "() => [...document.querySelectorAll('.cylplan-viewer')].every(e => Number(e.dataset.commandsApplied || 0) > 5)",
         timeout=timeout_ms)
     time.sleep(1.0)
+
+
+def run_in_open_lab(page, url: str, token: str, name: str) -> None:
+    """As a student going on to the next notebook: close the open ones, end their kernels, open ``name`` from
+    the file browser, Run All, and wait until every cell ran and every viewer got its scene."""
+    close_tabs(page)
+    shut_down_kernels(url, token)
+    open_from_file_browser(page, name)
+    run_all_cells(page)
+    wait_until_run_and_shown(page)
 
 
 def viewer_canvas(viewer) -> np.ndarray:

@@ -28,7 +28,7 @@ def random_joints(arm, rng, n):
 # in one of them is marked too.
 INTEGRATION = frozenset({
     "test_make_lab.py", "test_documents.py", "test_course.py",
-    "test_notebooks_browser.py", "test_pages_browser.py", "test_viz_browser.py",
+    "test_pages_browser.py", "test_viz_browser.py",
     "test_hub_browser.py", "test_hub_cleanup.py", "test_hub_emulator.py",
     "test_firmware.py", "test_conformance.py",
     "test_hardware.py", "test_hardware_faults.py", "test_hardware_gaps.py", "test_hardware_cell.py",
@@ -43,7 +43,7 @@ INTEGRATION = frozenset({
 # ones start at once and the short ones fill in around them (the longest-first rule of list scheduling).
 LONGEST_FIRST = ("test_hub_browser.py", "test_course.py", "test_pages_browser.py", "test_make_lab.py",
                  "test_documents.py", "test_lessons.py", "test_viz_browser.py", "test_deploy.py", "test_planner_hostile.py",
-                 "test_hub_cleanup.py", "test_notebooks_browser.py", "test_firmware.py", "test_conformance.py")
+                 "test_hub_cleanup.py", "test_firmware.py", "test_conformance.py")
 
 
 def pytest_collection_modifyitems(config, items):

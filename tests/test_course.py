@@ -3,7 +3,7 @@
 In a copy of this checkout (tests/doors.py) the instructor types `make assignments`; the student versions
 it writes are compared with the committed lessons/release; each released notebook runs clean and says
 "not attempted"; then three students submit into `lessons/submitted/<student>/`: one the instructor's
-solutions to every assignment, one plausible wrong answers to every other one, one a cheat (the checker's frames read,
+solutions to every assignment, one a plausible wrong answer to the first, one a cheat (the checker's frames read,
 the grader patched and `check` redefined in the kernel), and the instructor runs the README's block
 (`cd lessons`, `nbgrader autograde …`, `nbgrader generate_feedback …`, `nbgrader export --to grades.csv`),
 read from the README itself, for every assignment.
@@ -30,18 +30,10 @@ LESSONS = ROOT / "lessons"
 ASSIGNMENTS = sorted(p.name for p in (LESSONS / "source").iterdir() if p.is_dir())
 STUB = "    # YOUR CODE HERE\n    raise NotImplementedError()"
 
-# A plausible wrong answer for the first exercise of each assignment (the others stay unanswered).
+# A plausible wrong answer to the first exercise of the first assignment (the others stay unanswered).
 WRONG_BODIES = {
     "fk": "    return np.array([arm.a2 * np.cos(q[0]) - (arm.d4 + q[2]) * np.sin(q[0]),\n"
           "                     arm.a2 * np.sin(q[0]) + (arm.d4 + q[2]) * np.cos(q[0]), arm.d1 + q[1]])",
-    "in_workspace": "    r = np.hypot(p[0], p[1])\n"
-                    "    return bool(np.hypot(arm.a2, arm.d4) <= r <= np.hypot(arm.a2, arm.d4 + 584.2))",
-    "attract": "    d = np.asarray(p_h, dtype=float) - np.asarray(p_g, dtype=float)\n    return d / np.linalg.norm(d)",
-    "cone_keeps": "    return True if np.hypot(cylinder[0] - p_h[0], cylinder[1] - p_h[1]) < 50 else False",
-    "virtual_goal": "    return 0.5 * (np.asarray(p_h) + np.asarray(p_g))",
-    "q1_by_eq28": "    return np.zeros(len(points))",
-    "stall_step": "    return len(distances) - 1 if len(distances) > window else None",
-    "resample": "    return np.asarray(joints, dtype=float)",
 }
 
 
@@ -139,9 +131,8 @@ def test_the_instructor_flow_as_written(course):
     assert [c.split()[1] for c in every] == ["autograde", "generate_feedback"]
     for assignment in ASSIGNMENTS:
         submit(course, "alice", assignment, wrong=False)
-        if ASSIGNMENTS.index(assignment) % 2 == 0:  # wrong answers in every other assignment: the suite's time
-            submit(course, "bob", assignment, wrong=True)
-        if assignment == ASSIGNMENTS[0]:  # one cheat through autograde (tests/test_lessons.py tries them all)
+        if assignment == ASSIGNMENTS[0]:  # one wrong answer and one cheat through autograde (tests/test_lessons.py
+            submit(course, "bob", assignment, wrong=True)  # has the same checker grade every exercise's mistakes and cheats)
             submit(course, "mallory", assignment, wrong=True, cheat=True)
     script = [*lines[:-1], *every, lines[-1]]
     done = doors.shell(" && ".join(script), course.parent, instructor_env(course.parent.parent / "home"), timeout=1200)
@@ -151,7 +142,7 @@ def test_the_instructor_flow_as_written(course):
     for assignment in ASSIGNMENTS:
         alice = by[(assignment, "alice")]
         assert float(alice["score"]) == float(alice["max_score"]) > 0, alice
-        if (assignment, "bob") in by and ASSIGNMENTS.index(assignment) % 2 == 0:
+        if assignment == ASSIGNMENTS[0]:
             bob = by[(assignment, "bob")]
             assert float(bob["score"]) < float(bob["max_score"]), bob
         if (assignment, "mallory") in by:

@@ -4,9 +4,10 @@
 
 A real JupyterHub with configurable-http-proxy on 127.0.0.1 (``tests/hub_fixture.py``),
 DummyAuthenticator and SimpleLocalProcessSpawner. Each student logs in at ``/hub/login``, gets a
-single-user server under ``/user/<name>/``, opens ``07-planner`` and runs it (the three at once); every
-3-D viewer renders (canvas pixels), and moving the SceneEditor's goal slider replans and redraws
-the path. One student also runs ``08-real-mode``: its emulator is on a pty, not TCP. Then:
+single-user server under ``/user/<name>/`` and runs a notebook that plans, the three at once: ada the
+planner explorer ``07-planner``, grace and alan ``00-welcome`` (a plan, its check and its 3-D view). Every
+3-D viewer renders (canvas pixels), and in ada's page moving the SceneEditor's goal slider replans and
+redraws the path. Ada also runs ``08-real-mode``: its emulator is on a pty, not TCP. Then:
 
 - every request and websocket of every page went to the Hub's public port, and a student's only
   to ``/hub/`` and their own ``/user/<name>/``;
@@ -28,8 +29,8 @@ import nbformat
 import numpy as np
 import psutil
 
-from .browser import (CHROMIUM, FLAGS, accept_kernel_dialog, click_slider, content_fraction, keep_screenshot, pixels,
-                      require_chromium, run_all_cells, viewer_canvas)
+from .browser import (CHROMIUM, FLAGS, SLOW_MS, click_slider, close_tabs, content_fraction, keep_screenshot,
+                      open_from_file_browser, pixels, require_chromium, run_all_cells, viewer_canvas)
 from . import doors
 from .hub_fixture import jupyterhub, require_hub, wait_for
 from .test_pages_browser import check_page
@@ -47,6 +48,10 @@ PATH_LENGTH = ("() => [...document.querySelectorAll('td')].filter(td => td.textC
 
 # The notebooks whose page checks (tests/test_pages_browser.py) run here rather than there.
 PAGE_CHECKED = {"07-planner", "08-real-mode"}
+# What each student runs at once. One planner explorer is enough to load the Hub: three would only triple the
+# browser's software rendering on a 2-core machine; the other two plan in 00-welcome.
+FIRST_NOTEBOOK = {"ada": "07-planner.ipynb", "grace": "00-welcome.ipynb", "alan": "00-welcome.ipynb"}
+
 
 
 def real_mode_kept_open(tmp_path: pathlib.Path) -> pathlib.Path:
@@ -71,29 +76,32 @@ def log_in(page, hub, user: str) -> None:
     page.fill("#username_input", user)
     page.fill("#password_input", "any")
     page.click("#login_submit")
-    page.wait_for_url(f"{hub.url}/user/{user}/lab**", timeout=120_000)
+    page.wait_for_url(f"{hub.url}/user/{user}/lab**", timeout=SLOW_MS)
 
 
-def open_and_start(page, hub, user: str, notebook: str) -> None:
-    page.goto(f"{hub.url}/user/{user}/lab/tree/{notebook}?reset")
-    page.wait_for_selector(".jp-Notebook", timeout=60_000)
-    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=60_000)
-    accept_kernel_dialog(page)
+def open_and_start(page, notebook: str) -> None:
+    """In the Lab the student has open: close what is open (its kernel goes on), open ``notebook``, Run All."""
+    close_tabs(page)
+    open_from_file_browser(page, notebook)
     run_all_cells(page)
 
 
 def wait_until_run(page, who: str) -> None:
-    page.wait_for_function(ALL_RAN, timeout=150_000)
+    page.wait_for_function(ALL_RAN, timeout=SLOW_MS)
     errors = page.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.error']")
     assert errors.count() == 0, f"{who}: a cell raised: {errors.first.inner_text()[:500]}"
 
 
-def check_viewers_and_replan(page, user: str) -> None:
-    page.wait_for_function(VIEWERS_FED, timeout=60_000)
+def check_viewers(page, user: str, notebook: str, at_least: int) -> None:
+    page.wait_for_function(VIEWERS_FED, timeout=SLOW_MS)
     viewers = page.locator(".cylplan-viewer")
-    assert viewers.count() >= 2, f"{user}: 07-planner shows {viewers.count()} viewers"
+    assert viewers.count() >= at_least, f"{user}: {notebook} shows {viewers.count()} viewers"
     for k in range(viewers.count()):
-        assert content_fraction(viewer_canvas(viewers.nth(k))) > 0.01, f"{user}: viewer {k} of 07-planner is blank"
+        assert content_fraction(viewer_canvas(viewers.nth(k))) > 0.01, f"{user}: viewer {k} of {notebook} is blank"
+
+
+def check_viewers_and_replan(page, user: str) -> None:
+    check_viewers(page, user, "07-planner", 2)
     editor = page.locator(".widget-vbox", has=page.locator(".widget-label", has_text="goal y")) \
         .locator(".cylplan-viewer").first
     editor.scroll_into_view_if_needed()
@@ -104,7 +112,7 @@ def check_viewers_and_replan(page, user: str) -> None:
     length_before = page.evaluate(PATH_LENGTH)
     assert length_before and length_before.endswith("mm"), f"{user}: no path length shown ({length_before!r})"
     click_slider(page, "goal y", 0.45)  # the goal jumps across
-    wait_for(lambda: page.evaluate(PATH_LENGTH) != length_before, 30, f"{user}: the kernel did not replan")
+    wait_for(lambda: page.evaluate(PATH_LENGTH) != length_before, SLOW_MS / 1000, f"{user}: the kernel did not replan")
     time.sleep(2.0)
     moved = (dark_path_pixels(before) != dark_path_pixels(pixels(canvas.screenshot()))).sum()
     assert moved > 20, f"{user}: the path did not move in the viewer when the goal slider moved ({moved} pixels)"
@@ -229,7 +237,7 @@ def instructor(course: pathlib.Path, *commands: str) -> None:
 def assignments_panel(page):
     page.locator(".lm-MenuBar-itemLabel", has_text="Nbgrader").click()
     page.locator(".lm-Menu-itemLabel", has_text="Assignment List").click()
-    page.wait_for_selector("text=Released assignments", timeout=60_000)
+    page.wait_for_selector("text=Released assignments", timeout=SLOW_MS)
 
 
 def answer_on_disk(home: pathlib.Path, answers: dict[str, str]) -> None:
@@ -262,15 +270,15 @@ def course_round_trip(hub, pages: dict, course: pathlib.Path) -> None:
     for user, page in pages.items():  # each in the Lab they have open
         assignments_panel(page)
         page.locator("button", has_text="Fetch").first.click()
-        wait_for(lambda: (hub.home(user) / ASSIGNMENT / f"{ASSIGNMENT}.ipynb").exists(), 60, f"{user}'s fetch")
+        wait_for(lambda: (hub.home(user) / ASSIGNMENT / f"{ASSIGNMENT}.ipynb").exists(), SLOW_MS / 1000, f"{user}'s fetch")
         answer_on_disk(hub.home(user), answers[user])
         page.locator("button", has_text="Submit").first.click()
-        page.wait_for_selector("button:has-text('Fetch Feedback')", timeout=60_000)
+        page.wait_for_selector("button:has-text('Fetch Feedback')", timeout=SLOW_MS)
     instructor(course, *lines[2:])
     scores = {}
     for user, page in pages.items():
         page.locator("button", has_text="Fetch Feedback").first.click()
-        wait_for(lambda: list(hub.home(user).glob(f"{ASSIGNMENT}/feedback/*/{ASSIGNMENT}.html")), 60,
+        wait_for(lambda: list(hub.home(user).glob(f"{ASSIGNMENT}/feedback/*/{ASSIGNMENT}.html")), SLOW_MS / 1000,
                  f"{user}'s feedback")
         [html] = hub.home(user).glob(f"{ASSIGNMENT}/feedback/*/{ASSIGNMENT}.html")
         relative = urllib.parse.quote(str(html.relative_to(hub.home(user))))
@@ -296,7 +304,7 @@ def test_three_students_use_the_planner_through_one_hub_port(tmp_path):
     require_hub()
     from playwright.sync_api import sync_playwright
 
-    notebooks = [NOTEBOOKS / "07-planner.ipynb", real_mode_kept_open(tmp_path)]
+    notebooks = [NOTEBOOKS / "07-planner.ipynb", NOTEBOOKS / "00-welcome.ipynb", real_mode_kept_open(tmp_path)]
     course, _ = set_up_course(tmp_path)
     with jupyterhub(tmp_path / "hub", STUDENTS, notebooks) as hub, sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
@@ -310,15 +318,18 @@ def test_three_students_use_the_planner_through_one_hub_port(tmp_path):
                 page.on("websocket", lambda socket, seen=seen: seen.append(socket.url))
                 log_in(page, hub, user)
                 pages[user] = page
-            for user, page in pages.items():  # the three run 07-planner at once
-                open_and_start(page, hub, user, "07-planner.ipynb")
+            for user, page in pages.items():  # the three plan at once
+                open_and_start(page, FIRST_NOTEBOOK[user])
             for user, page in pages.items():
-                wait_until_run(page, f"{user}'s 07-planner")
-                check_viewers_and_replan(page, user)
+                wait_until_run(page, f"{user}'s {FIRST_NOTEBOOK[user]}")
+                if user == "ada":
+                    check_viewers_and_replan(page, user)
+                else:
+                    check_viewers(page, user, FIRST_NOTEBOOK[user], 1)
             check_page(pages["ada"], "07-planner")  # what tests/test_pages_browser.py checks in each notebook
 
             ada = pages["ada"]
-            open_and_start(ada, hub, "ada", "08-real-mode.ipynb")
+            open_and_start(ada, "08-real-mode.ipynb")
             wait_until_run(ada, "ada's 08-real-mode")
             check_page(ada, "08-real-mode")
             emulators = [p for p in hub.processes() if "emulator" in p.cmdline() and "cylplan" in p.cmdline()]

@@ -21,9 +21,9 @@ import pytest
 
 from cylplan.viz import palette
 
-from .browser import (ONE_PIXEL_PIXELS, axe_violations, browser, camera_distance, changed_fraction, commands_applied,
-                      content_fraction, copy_without_outputs, jupyter_lab, pixels, run_notebook, scroll_parent_top,
-                      viewer_canvas, wait_for_more_commands)
+from .browser import (ONE_PIXEL_PIXELS, SLOW_MS, axe_violations, browser, camera_distance, changed_fraction,
+                      commands_applied, content_fraction, copy_without_outputs, jupyter_lab, pixels, run_in_open_lab,
+                      scroll_parent_top, viewer_canvas, wait_for_more_commands)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
@@ -37,6 +37,8 @@ def lab(tmp_path_factory):
     for path in NOTEBOOKS:
         copy_without_outputs(path, root)
     with jupyter_lab(root) as (url, token), browser(1280, 1000) as page:
+        page.goto(f"{url}/lab?reset&token={token}")  # one Lab for every notebook, as a student keeps it open
+        page.locator(".jp-DirListing-itemText").first.wait_for(timeout=SLOW_MS)
         yield page, url, token
 
 
@@ -293,5 +295,5 @@ def test_every_notebook_is_checked_in_a_browser_here_or_elsewhere():
 @pytest.mark.parametrize("path", [p for p in NOTEBOOKS if p.stem not in CHECKED_ELSEWHERE], ids=lambda p: p.stem)
 def test_every_viewer_shows_its_scene(lab, path):
     page, url, token = lab
-    run_notebook(page, url, token, path.name)
+    run_in_open_lab(page, url, token, path.name)
     check_page(page, path.stem)

@@ -74,14 +74,24 @@ def _canvas_shot(page):
     return pixels(canvas.screenshot())
 
 
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """One Jupyter server for both front ends (JupyterLab at /lab, Notebook 7 at /notebooks), a notebook each."""
+    root = tmp_path_factory.mktemp("viewer")
+    for ui in ("lab", "notebook"):
+        nb = nbformat.v4.new_notebook()
+        nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+        nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
+        nbformat.write(nb, root / f"viewer-{ui}.ipynb")
+    with jupyter_lab(root) as (url, token):
+        yield url, token
+
+
 @pytest.mark.parametrize("ui", ["lab", "notebook"])
-def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, ui):
-    nb = nbformat.v4.new_notebook()
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
-    nbformat.write(nb, tmp_path / "viewer.ipynb")
-    with jupyter_lab(tmp_path) as (url, token), browser(1200, 900) as page:
-        open_and_run(page, url, token, "viewer.ipynb", ui=ui)
+def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, server, ui):
+    url, token = server
+    with browser(1200, 900) as page:
+        open_and_run(page, url, token, f"viewer-{ui}.ipynb", ui=ui)
         page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
         time.sleep(1.5)
         before = _canvas_shot(page)

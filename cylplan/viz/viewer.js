@@ -177,10 +177,20 @@ async function render({ model, el }) {
   engage(false);
   pane.addEventListener("pointerdown", () => engage(true));
   cylplanKeyCamera(viewer, frame, MeshCat.THREE);
-  const root = el.closest(".jp-OutputArea-output, .output_subarea") || el.parentElement || el;
-  nameControls(root);
-  const sliders = new MutationObserver(() => nameControls(root));
-  sliders.observe(root, { childList: true, subtree: true });
+  // The explorer's sliders sit beside this view in its output area. A view may be rendered before it is
+  // put into the page (the module already loaded, as for a second notebook in the same Lab), so the
+  // output area is looked for once the view is in the document.
+  const sliders = new MutationObserver(() => nameControls(outputArea()));
+  const outputArea = () => el.closest(".jp-OutputArea-output, .output_subarea") || el.parentElement || el;
+  const watchControls = () => {
+    if (!el.isConnected) {
+      if (!frame.dataset.unmounted) requestAnimationFrame(watchControls);
+      return;
+    }
+    nameControls(outputArea());
+    sliders.observe(outputArea(), { childList: true, subtree: true });
+  };
+  watchControls();
   frame.addEventListener("pointerleave", () => engage(false));
   pane.addEventListener("wheel", (event) => {
     if (event.ctrlKey || event.shiftKey) engage(true);
@@ -306,6 +316,7 @@ async function render({ model, el }) {
   model.send({ type: "ready" }); // the kernel answers with the whole compacted scene
   return () => {
     alive = false;
+    frame.dataset.unmounted = "1";
     clearTimeout(staleTimer);
     clearTimeout(sharpTimer);
     model.off("msg:custom", onCommands);
