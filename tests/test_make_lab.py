@@ -23,7 +23,8 @@ import urllib.request
 import pytest
 
 from . import doors
-from .browser import accept_kernel_dialog, browser, free_port, keep_screenshot, require_chromium, run_all_cells
+from .browser import (SLOW_MS, accept_kernel_dialog, browser, close_tabs, free_port, keep_screenshot,
+                      open_from_file_browser, require_chromium, run_all_cells)
 from .test_pages_browser import check_page
 
 pytestmark = pytest.mark.integration
@@ -94,7 +95,17 @@ def lab(tmp_path_factory):
         assert not left, f"make lab left processes behind: {[p.pid for p in left]}"
 
 
-def wait_until_run(page, timeout_ms: int = 240_000) -> None:
+def go_on_in_the_lab(page, served) -> None:
+    """Close the Lab's open notebooks and end their kernels, in the page already open (a new Lab page if the
+    previous test left none): loading JupyterLab again costs Chromium about 7 s of CPU."""
+    if not page.url.startswith(f"{served.base}/lab"):
+        page.goto(f"{served.base}/lab/tree/notebooks?token={served.token}")
+    close_tabs(page)
+    for session in served.api("sessions"):
+        served.api(f"sessions/{session['id']}", method="DELETE")
+
+
+def wait_until_run(page, timeout_ms: int = SLOW_MS) -> None:
     page.wait_for_function(ALL_RAN, timeout=timeout_ms)
     page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=timeout_ms)
 
@@ -108,14 +119,14 @@ def test_make_lab_opens_the_welcome_notebook_at_the_url_it_prints_and_it_runs(la
     served, page = lab
     assert served.url == f"{served.base}/lab/tree/notebooks/00-welcome.ipynb?token={served.token}"
     page.goto(served.url)
-    page.wait_for_selector(".jp-Notebook", timeout=120_000)
-    page.get_by_role("heading", name="Welcome to cylplan").first.wait_for(timeout=60_000)
-    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
+    page.wait_for_selector(".jp-Notebook", timeout=SLOW_MS)
+    page.get_by_role("heading", name="Welcome to cylplan").first.wait_for(timeout=SLOW_MS)
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=SLOW_MS)
     accept_kernel_dialog(page)
     run_all_cells(page)
     wait_until_run(page)
     page.wait_for_function("() => [...document.querySelectorAll('.cylplan-viewer')]"
-                           ".some(e => Number(e.dataset.commandsApplied || 0) > 5)", timeout=120_000)
+                           ".some(e => Number(e.dataset.commandsApplied || 0) > 5)", timeout=SLOW_MS)
     time.sleep(1.0)
     keep_screenshot(page, "make-lab-welcome")
     assert errors_in_page(page) == []
@@ -143,15 +154,13 @@ def test_make_lab_serves_the_notebooks_and_released_lessons_only(lab):
 
 def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(lab):
     served, page = lab
-    # ?reset: a workspace with this notebook alone (the welcome notebook's tab would take Run All)
-    page.goto(f"{served.base}/lab/tree/notebooks/04-collisions.ipynb?reset&token={served.token}")
-    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
-    accept_kernel_dialog(page)
+    go_on_in_the_lab(page, served)  # the student closes the welcome notebook and opens 04-collisions
+    open_from_file_browser(page, "04-collisions.ipynb")
     run_all_cells(page)
     wait_until_run(page)
-    page.wait_for_function("() => document.querySelectorAll('.cylplan-viewer').length > 0", timeout=60_000)
+    page.wait_for_function("() => document.querySelectorAll('.cylplan-viewer').length > 0", timeout=SLOW_MS)
     page.wait_for_function("() => [...document.querySelectorAll('.cylplan-viewer')]"
-                           ".every(e => Number(e.dataset.commandsApplied || 0) > 5)", timeout=180_000)
+                           ".every(e => Number(e.dataset.commandsApplied || 0) > 5)", timeout=SLOW_MS)
     time.sleep(1.0)
     check_page(page, "04-collisions")
     page.locator(".jp-Notebook").first.click(position={"x": 5, "y": 5})
@@ -172,7 +181,7 @@ def test_a_notebook_saved_and_reopened_with_a_new_kernel_shows_no_widget_error(l
     assert any("cylplan-viewer" in json.dumps(m.get("state", {})) for m in models["state"].values()), \
         "the saved notebook holds no state for the 3-D view"
     page.goto(f"{served.base}/lab/tree/notebooks/04-collisions.ipynb?reset&token={served.token}")  # the next day
-    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=SLOW_MS)
     stale = page.locator(".cylplan-stale").first
     deadline = time.monotonic() + 180  # a busy machine renders the saved views late, and may ask for a kernel late
     while time.monotonic() < deadline and not (stale.count() and stale.is_visible()):
@@ -200,13 +209,13 @@ def test_every_committed_notebook_opens_without_a_widget_error(lab):
     served, page = lab
     committed = [f"notebooks/{p.name}" for p in sorted((served.repo / "notebooks").glob("*.ipynb"))]
     assert len(committed) == 11
-    page.goto(f"{served.base}/lab/tree/notebooks?reset&token={served.token}")  # the file browser, as a student
+    go_on_in_the_lab(page, served)  # the file browser of the Lab they have open, as a student
     for path in committed:
         name = path.rsplit("/", 1)[1]
         page.locator(".jp-DirListing-itemText", has_text=name).first.dblclick()
-        page.locator(".jp-NotebookPanel:visible .jp-Cell").first.wait_for(timeout=120_000)
+        page.locator(".jp-NotebookPanel:visible .jp-Cell").first.wait_for(timeout=SLOW_MS)
         page.wait_for_function("(n) => document.querySelector('.jp-mod-current .lm-TabBar-tabLabel')"
-                               "?.textContent === n", arg=name, timeout=60_000)
+                               "?.textContent === n", arg=name, timeout=SLOW_MS)
         time.sleep(1.0)
         body = page.inner_text("body")
         assert "Error displaying widget" not in body and "model not found" not in body, path
