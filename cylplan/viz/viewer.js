@@ -152,7 +152,29 @@ async function render({ model, el }) {
     renderer = new MeshCat.THREE.WebGLRenderer({ antialias: false, alpha: true });
     pane.appendChild(renderer.domElement);
   }
-  const viewer = new MeshCat.Viewer(pane, true, renderer);
+  // meshcat's own loop asks for every animation frame while the page is open, and so keeps the page busy
+  // with nothing to draw: a page of idle views held a tenth of a core in software WebGL. Frames are asked
+  // for here only when there is something to draw: the view marked dirty (a command, the camera, a size),
+  // an animation playing, the labels to place.
+  const viewer = new MeshCat.Viewer(pane, false, renderer);
+  let alive = true;
+  let frameAsked = false;
+  const drawFrame = () => {
+    frameAsked = false;
+    if (!alive) return;
+    viewer.animator.update(); // a playing animation marks the view dirty, which asks for the next frame
+    if (viewer.needs_render) viewer.render();
+    placeLabels();
+  };
+  const askFrame = () => {
+    if (frameAsked || !alive) return;
+    frameAsked = true;
+    requestAnimationFrame(drawFrame);
+  };
+  const markDirty = viewer.set_dirty.bind(viewer);
+  viewer.set_dirty = () => { markDirty(); askFrame(); };
+  const play = viewer.animator.play.bind(viewer.animator);
+  viewer.animator.play = (...args) => { const played = play(...args); askFrame(); return played; };
   frame.dataset.antialias = renderer ? "off" : "on";
   frame.dataset.resolution = "full";
   frame.cylplanViewer = viewer; // for the browser tests
@@ -213,13 +235,11 @@ async function render({ model, el }) {
       return { span, position: item.position, edge: Boolean(item.edge) };
     });
     placedFor = "";
+    askFrame();
   };
-  let alive = true;
   const overlaps = (a, b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
   const LABEL_GAP = 6; // px between a label and its point: a marker's top half stays in view
   const placeLabels = () => {
-    if (!alive) return;
-    requestAnimationFrame(placeLabels);
     const w = pane.clientWidth, h = pane.clientHeight;
     const key = `${w}x${h}:${legend.offsetHeight}:${labelItems.length}:` + viewer.camera.matrixWorld.elements.join(",");
     if (key === placedFor) return;
@@ -266,9 +286,9 @@ async function render({ model, el }) {
   };
   buildLabels();
   drawLegend(legend, model.get("legend"));
-  requestAnimationFrame(placeLabels);
+  askFrame();
 
-  const observer = new ResizeObserver(() => viewer.set_3d_pane_size());
+  const observer = new ResizeObserver(() => viewer.set_3d_pane_size()); // which marks the view dirty
   observer.observe(pane);
   let applied = 0;
   // Without a GPU every frame is drawn in software, and a drag sends a batch of commands per move: while
@@ -310,7 +330,7 @@ async function render({ model, el }) {
   model.on("change:height", () => { frame.style.height = `${model.get("height")}px`; });
   model.on("change:camera_target", aim);
   model.on("change:labels", buildLabels);
-  model.on("change:legend", () => drawLegend(legend, model.get("legend")));
+  model.on("change:legend", () => { drawLegend(legend, model.get("legend")); askFrame(); });
   model.on("change:description", describe);
   model.on("change:title", () => frame.setAttribute("aria-label", model.get("title")));
   model.send({ type: "ready" }); // the kernel answers with the whole compacted scene
@@ -322,7 +342,6 @@ async function render({ model, el }) {
     model.off("msg:custom", onCommands);
     observer.disconnect();
     sliders.disconnect();
-    viewer.animate = () => {}; // ends meshcat's requestAnimationFrame loop
     viewer.renderer.dispose();
     viewer.renderer.forceContextLoss();
   };
