@@ -242,17 +242,20 @@ def open_from_file_browser(page, name: str, timeout_ms: int = SLOW_MS) -> None:
 
 def close_tabs(page) -> None:
     """Close every document tab of the Lab, discarding changes: a notebook that ran is not saved by the tests."""
-    tabs = page.locator(".lm-DockPanel-tabBar .lm-TabBar-tab .lm-TabBar-tabCloseIcon")  # the Launcher has none
+    icons = page.locator(".lm-DockPanel-tabBar .lm-TabBar-tab .lm-TabBar-tabCloseIcon")  # a lone Launcher has none
+    dialog = page.locator(".jp-Dialog")
     for _ in range(50):
-        if not tabs.count():
+        open_tabs = icons.count()
+        if not open_tabs:
             return
-        tabs.first.click()
-        discard = page.locator(".jp-Dialog button", has_text="Discard")
-        try:
-            discard.first.click(timeout=2_000)
-        except Exception:  # noqa: BLE001 - no dialog: the tab closed
-            pass
-    raise AssertionError(f"the Lab's tabs would not close: {tabs.count()} left")
+        icons.first.click(timeout=SLOW_MS)
+        deadline = time.monotonic() + SLOW_MS / 1000  # a busy page asks "save your work?" late, or closes late
+        while icons.count() >= open_tabs and time.monotonic() < deadline:
+            if dialog.count():
+                page.locator(".jp-Dialog button", has_text="Discard").first.click(timeout=SLOW_MS)
+                dialog.first.wait_for(state="detached", timeout=SLOW_MS)
+            time.sleep(0.1)
+    raise AssertionError(f"the Lab's tabs would not close: {icons.count()} left")
 
 
 def shut_down_kernels(url: str, token: str) -> None:
@@ -303,7 +306,7 @@ def commands_applied(viewer) -> int:
     return int(viewer.get_attribute("data-commands-applied") or 0)
 
 
-def wait_for_more_commands(viewer, before: int, timeout: float = 20.0) -> None:
+def wait_for_more_commands(viewer, before: int, timeout: float = 120.0) -> None:
     deadline = time.time() + timeout
     while commands_applied(viewer) <= before and time.time() < deadline:
         time.sleep(0.1)

@@ -41,9 +41,11 @@ INTEGRATION = frozenset({
 
 # The longest files first: `make test` hands files out whole to its workers in this order, so the longest
 # ones start at once and the short ones fill in around them (the longest-first rule of list scheduling).
-LONGEST_FIRST = ("test_hub_browser.py", "test_course.py", "test_pages_browser.py", "test_make_lab.py",
-                 "test_documents.py", "test_lessons.py", "test_viz_browser.py", "test_deploy.py", "test_planner_hostile.py",
-                 "test_hub_cleanup.py", "test_firmware.py", "test_conformance.py")
+# test_conformance.py comes second although it needs little CPU: simavr keeps to the wall clock, so it is
+# long however idle the machine, and overlaps the browser files best when it starts with them.
+LONGEST_FIRST = ("test_hub_browser.py", "test_conformance.py", "test_pages_browser.py", "test_course.py",
+                 "test_make_lab.py", "test_lessons.py", "test_documents.py", "test_viz_browser.py", "test_deploy.py",
+                 "test_firmware.py", "test_hub_cleanup.py", "test_planner_hostile.py")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -10,7 +10,7 @@ import pytest
 import cylplan
 from cylplan.viz.html import plan_html
 
-from .browser import (axe_violations, browser, changed_fraction, click_slider, jupyter_lab, obstacle_red_fraction,
+from .browser import (SLOW_MS, axe_violations, browser, changed_fraction, click_slider, jupyter_lab, obstacle_red_fraction,
                       open_and_run, pixels)
 
 
@@ -92,7 +92,7 @@ def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, serv
     url, token = server
     with browser(1200, 900) as page:
         open_and_run(page, url, token, f"viewer-{ui}.ipynb", ui=ui)
-        page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
+        page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=SLOW_MS)
         time.sleep(1.5)
         before = _canvas_shot(page)
         assert obstacle_red_fraction(before) > 0.002, "the viewer's canvas does not show the obstacles"
@@ -108,7 +108,7 @@ def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, serv
         page.keyboard.press("Control+s")
         time.sleep(1.5)
         page.reload()
-        page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=60_000)
+        page.wait_for_selector(".cylplan-viewer[data-commands-applied]", timeout=SLOW_MS)
         time.sleep(1.5)
         again = _canvas_shot(page)
         assert obstacle_red_fraction(again) > 0.002, "after a reload the viewer was empty: no replay"
