@@ -224,6 +224,21 @@ def check_legends_seen_with_colour_blindness(page, stem: str) -> None:
                 assert palette.delta_e(x, y, vision) >= palette.MIN_DELTA_E, (stem, a, x, b, y, vision)
 
 
+ANIMATIONS_PLAYING = ("() => [...document.querySelectorAll('.cylplan-viewer')].map(f => f.cylplanViewer.animator)"
+                      ".filter(a => a.duration > 0).map(a => a.playing)")
+
+
+def check_animation_ends(page) -> None:
+    """A played plan (05 plays one, once) is drawn frame by frame until it ends: a view that stopped asking for
+    frames while it plays would leave it playing for ever."""
+    assert page.evaluate(ANIMATIONS_PLAYING), "no view plays an animation"
+    try:
+        page.wait_for_function(f"() => ({ANIMATIONS_PLAYING})().every(playing => !playing)", timeout=SLOW_MS)
+    except Exception as error:  # noqa: BLE001 - Playwright's TimeoutError, said in words
+        raise AssertionError(f"a played plan never ended in {SLOW_MS / 1000:.0f} s: its view stopped drawing "
+                             "frames while it played") from error
+
+
 def check_page(page, stem: str) -> None:
     """What a student must see once notebook ``stem`` ran in the page: no figure shown only as text, a
     picture (a 3-D view in all but 06, 08 and 10), every viewer's canvas showing something, and the vector
@@ -271,6 +286,7 @@ def check_page(page, stem: str) -> None:
         check_vector_toggles(page, 0, has_mode=False)
     elif stem[:2] == "05":
         check_typed_value(page, "goal x (mm)", "-160")
+        check_animation_ends(page)
     elif stem[:2] == "07":
         index = next(k for k in range(viewers.count())
                      if page.locator(".widget-vbox", has=viewers.nth(k)).filter(

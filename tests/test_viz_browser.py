@@ -69,6 +69,27 @@ VIEWER_NOTEBOOK = [
 ]
 
 
+def frames_drawn(page) -> int:
+    return int(page.locator(".cylplan-viewer").first.get_attribute("data-frames-drawn") or 0)
+
+
+def frames_while_idle(page, seconds: float = 1.5, tries: int = 40):
+    """Frames the first view drew in ``seconds`` during which no command came and it stayed sharp (a busy machine
+    may still be delivering the scene: then it waits and tries again); None if it was never idle."""
+    view = page.locator(".cylplan-viewer").first
+
+    def state():
+        return view.get_attribute("data-commands-applied"), view.get_attribute("data-resolution"), frames_drawn(page)
+
+    for _ in range(tries):
+        commands, resolution, frames = state()
+        time.sleep(seconds)
+        commands_after, resolution_after, frames_after = state()
+        if (commands_after, resolution_after) == (commands, resolution) and resolution == "full":
+            return frames_after - frames
+    return None
+
+
 def _canvas_shot(page):
     canvas = page.locator(".cylplan-viewer canvas").first
     return pixels(canvas.screenshot())
@@ -96,10 +117,13 @@ def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, serv
         time.sleep(1.5)
         before = _canvas_shot(page)
         assert obstacle_red_fraction(before) > 0.002, "the viewer's canvas does not show the obstacles"
+        assert frames_while_idle(page) == 0, "an idle view keeps drawing frames (it should draw only on a change)"
+        idle = frames_drawn(page)
         click_slider(page, "q1", 0.8)  # q1 jumps from 48 to about 150 degrees
         time.sleep(2.0)
         after = _canvas_shot(page)
         assert changed_fraction(before, after) > 0.001, "moving the q1 slider did not move the rendered arm"
+        assert frames_drawn(page) > idle, "the view drew no frame for the new pose"
         shot = page.screenshot(path=str(tmp_path / "jupyterlab-viewer.png"))
         if os.environ.get("CYLPLAN_SAVE_SCREENSHOTS") and ui == "lab":  # refreshes the README's picture
             (DOCS / "viewer-jupyterlab.png").write_bytes(shot)

@@ -162,6 +162,7 @@ async function render({ model, el }) {
   const drawFrame = () => {
     frameAsked = false;
     if (!alive) return;
+    frame.dataset.framesDrawn = String(Number(frame.dataset.framesDrawn || 0) + 1); // for the browser tests
     viewer.animator.update(); // a playing animation marks the view dirty, which asks for the next frame
     if (viewer.needs_render) viewer.render();
     placeLabels();
