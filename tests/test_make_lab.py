@@ -24,7 +24,7 @@ import pytest
 
 from . import doors
 from .browser import (SLOW_MS, accept_kernel_dialog, browser, close_tabs, free_port, keep_screenshot,
-                      open_from_file_browser, require_chromium, run_all_cells)
+                      open_from_file_browser, require_chromium, run_all_cells, shut_down_kernels)
 from .test_pages_browser import check_page
 
 pytestmark = pytest.mark.integration
@@ -101,8 +101,7 @@ def go_on_in_the_lab(page, served) -> None:
     if not page.url.startswith(f"{served.base}/lab"):
         page.goto(f"{served.base}/lab/tree/notebooks?token={served.token}")
     close_tabs(page)
-    for session in served.api("sessions"):
-        served.api(f"sessions/{session['id']}", method="DELETE")
+    shut_down_kernels(served.base, served.token)
 
 
 def wait_until_run(page, timeout_ms: int = SLOW_MS) -> None:

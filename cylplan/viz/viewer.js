@@ -207,7 +207,7 @@ async function render({ model, el }) {
   const outputArea = () => el.closest(".jp-OutputArea-output, .output_subarea") || el.parentElement || el;
   const watchControls = () => {
     if (!el.isConnected) {
-      if (!frame.dataset.unmounted) requestAnimationFrame(watchControls);
+      if (alive) requestAnimationFrame(watchControls);
       return;
     }
     nameControls(outputArea());
@@ -337,7 +337,6 @@ async function render({ model, el }) {
   model.send({ type: "ready" }); // the kernel answers with the whole compacted scene
   return () => {
     alive = false;
-    frame.dataset.unmounted = "1";
     clearTimeout(staleTimer);
     clearTimeout(sharpTimer);
     model.off("msg:custom", onCommands);
