@@ -22,7 +22,8 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tests.browser import browser, jupyter_lab, require_chromium, run_notebook  # noqa: E402
+from common import sized  # noqa: E402
+from tests.browser import browser, jupyter_lab, open_and_run, require_chromium, wait_until_run_and_shown  # noqa: E402
 
 SCENES = {"paper-six-obstacles": "cylplan.Scene.example('paper-six-obstacles')",
           "four posts round the base (no way)": "cylplan.Scene.example('paper-six-obstacles').replace(obstacles=["
@@ -70,7 +71,7 @@ def main() -> dict:
         print(f"  skipped: {require}")
         return {}
     out = {}
-    for name, scene in SCENES.items():
+    for name, scene in list(SCENES.items())[:sized(len(SCENES), 1)]:
         root = pathlib.Path(tempfile.mkdtemp())
         nb = nbformat.v4.new_notebook()
         nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -78,14 +79,15 @@ def main() -> dict:
                                                           f"SceneEditor({scene})")]
         nbformat.write(nb, root / "editor.ipynb")
         with jupyter_lab(root) as (url, token), browser(1200, 1000) as page:
-            run_notebook(page, url, token, "editor.ipynb")
+            open_and_run(page, url, token, "editor.ipynb")
+            wait_until_run_and_shown(page)
             page.locator(".cylplan-viewer").first.scroll_into_view_if_needed()
             # Back and forth, so the goal stays where the scene is valid (every move is replanned and drawn).
-            single = min(settle_ms(page, 1, 0, key) for key in ("ArrowLeft", "ArrowRight") * 2)
-            drags = [settle_ms(page, 25, 20, key) for key in ("ArrowLeft", "ArrowRight") * 2]
+            single = min(settle_ms(page, 1, 0, key) for key in ("ArrowLeft", "ArrowRight") * sized(2, 1))
+            drags = [settle_ms(page, sized(25, 5), 20, key) for key in ("ArrowLeft", "ArrowRight") * sized(2, 1)]
             drag = max(drags)
         print(f"  {name}: one move, key press to last redraw [baseline]    {single:8.1f} ms")
-        print(f"  {name}: 25-position drag, last move to last redraw        {drag:8.1f} ms  "
+        print(f"  {name}: {sized(25, 5)}-position drag, last move to last redraw        {drag:8.1f} ms  "
               f"{drag / single:6.2f}x baseline  (target: under 100 ms)")
         key = "editor" if name == "paper-six-obstacles" else "editor_no_way"
         out |= {f"{key}_single_move_ms": single, f"{key}_drag_settle_ms": drag}

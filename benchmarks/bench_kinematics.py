@@ -8,7 +8,7 @@ import sympy as sp
 import cylplan
 from cylplan import symbolic
 
-from common import best_time, row
+from common import best_time, row, sized
 
 
 def hand_written_fk(q, d1, a2, a3, d4):
@@ -22,7 +22,7 @@ def main() -> dict:
     arm = cylplan.Arm()
     rng = np.random.default_rng(0)
     limits = arm.limits
-    q = rng.uniform(limits[:, 0], limits[:, 1], size=(1_000_000, 4))
+    q = rng.uniform(limits[:, 0], limits[:, 1], size=(sized(1_000_000, 2_000), 4))
     geometry = (arm.d1, arm.a2, arm.a3, arm.d4)
     lambdified = sp.lambdify(symbolic.JOINTS[:3] + symbolic.GEOMETRY, list(symbolic.position()), "numpy", cse=True)
 
@@ -37,7 +37,7 @@ def main() -> dict:
     single_q = q[0]
     single = best_time(lambda: arm.fk(single_q), repeats=5, number=20_000)
     single_base = best_time(lambda: hand_written_fk(q[:1], *geometry), repeats=5, number=20_000)
-    print("Forward kinematics, 10^6 configurations (per configuration):")
+    print(f"Forward kinematics, {n:,} configurations (per configuration):")
     print(row("hand-written numpy eq. (5) [baseline]", baseline))
     print(row("cylplan Arm.fk (sympy-generated)", generated, baseline))
     print(row("sympy.lambdify(cse=True)", lam, baseline))

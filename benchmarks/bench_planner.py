@@ -20,10 +20,10 @@ import numpy as np
 import cylplan
 from cylplan import collision, vectors
 
-from common import row
+from common import row, sized
 
-HARD_SCENES = 300
-REPEATS = 5  # whole passes over the 300 hard scenes; the best and the median are reported
+HARD_SCENES = sized(300, 6)
+REPEATS = sized(5, 1)  # whole passes over the 300 hard scenes; the best and the median are reported
 
 
 def numpy_step(arm, params, obstacles, p_h, q_h, target):
@@ -54,7 +54,7 @@ def per_step_baseline(scene, plan_result, params) -> float:
     return (time.perf_counter() - start) / len(states)
 
 
-def median_plan_time(scene, repeats=9) -> tuple[float, cylplan.Plan]:
+def median_plan_time(scene, repeats=sized(9, 1)) -> tuple[float, cylplan.Plan]:
     times = []
     for _ in range(repeats):
         start = time.perf_counter()

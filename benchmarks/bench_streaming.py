@@ -20,6 +20,8 @@ sys.path.insert(0, str(ROOT))
 from cylplan.hardware import connect, start_emulator, stop_emulator  # noqa: E402
 from cylplan.hardware import protocol as p  # noqa: E402
 
+from common import sized  # noqa: E402
+
 
 def raw_rate(url: str, q: np.ndarray) -> float:
     port = serial.serial_for_url(url, timeout=2.0)
@@ -49,21 +51,22 @@ def cylplan_rate(url: str, q: np.ndarray) -> float:
 
 
 def trajectory(n: int) -> np.ndarray:
-    t = np.linspace(0, 1, n)[:, None]
-    return np.array([0.5, 100.0, 100.0, 0.0]) + t * np.array([0.05, 2.0, 2.0, 0.02])  # slow enough for any
+    """``n`` sets, each the same small move whatever ``n`` (slow enough for any controller at 1000 Hz)."""
+    t = np.arange(n)[:, None] / 499
+    return np.array([0.5, 100.0, 100.0, 0.0]) + t * np.array([0.05, 2.0, 2.0, 0.02])
 
 
 def controllers():
     for transport in ("tcp", "pty"):
         process, url = start_emulator(transport=transport)
-        yield f"Python emulator, {transport}", url, 500, lambda process=process: stop_emulator(process)
+        yield f"Python emulator, {transport}", url, sized(500, 20), lambda process=process: stop_emulator(process)
     try:
         from tests.firmware_helpers import start
-        for kind, label, n in (("host", "C core on the host, pty", 500), ("avr", "AVR firmware in simavr, pty", 150)):
+        for kind, label, n in (("host", "C core on the host, pty", sized(500, 20)), ("avr", "AVR firmware in simavr, pty", sized(150, 10))):
             controller = start(kind)
             yield label, controller.url, n, controller.close
     except BaseException as error:  # pytest's skip outside pytest: no firmware tools here
-        print(f"  (firmware controllers skipped: {error})")
+        print(f"  (firmware controllers skipped: {getattr(error, 'msg', None) or error!r})")
 
 
 def main() -> dict:
@@ -72,8 +75,8 @@ def main() -> dict:
     for label, url, n, close in controllers():
         try:
             q = trajectory(n)
-            raw = max(raw_rate(url, q) for _ in range(2))
-            ours = max(cylplan_rate(url, q) for _ in range(2))
+            raw = max(raw_rate(url, q) for _ in range(sized(2, 1)))
+            ours = max(cylplan_rate(url, q) for _ in range(sized(2, 1)))
         finally:
             close()
         results[label] = (ours, raw)

@@ -33,6 +33,7 @@ INTEGRATION = frozenset({
     "test_firmware.py", "test_conformance.py",
     "test_hardware.py", "test_hardware_faults.py", "test_hardware_gaps.py", "test_hardware_cell.py",
     "test_cli.py", "test_cli_hostile.py", "test_compiled.py", "test_planner_hostile.py", "test_bench_runner.py",
+    "test_benchmarks.py",
     "test_bench_rrt_connect.py",
     "test_deploy.py",
     "test_lessons.py", "test_classroom.py",  # every check runs the answer in a process of its own
@@ -45,7 +46,7 @@ INTEGRATION = frozenset({
 # long however idle the machine, and overlaps the browser files best when it starts with them.
 LONGEST_FIRST = ("test_hub_browser.py", "test_conformance.py", "test_pages_browser.py", "test_course.py",
                  "test_make_lab.py", "test_lessons.py", "test_documents.py", "test_viz_browser.py", "test_deploy.py",
-                 "test_firmware.py", "test_hub_cleanup.py", "test_planner_hostile.py")
+                 "test_firmware.py", "test_benchmarks.py", "test_hub_cleanup.py", "test_planner_hostile.py")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -77,8 +77,9 @@ NOT_RUN = {
     "make test": "the suite itself: CI (.ci/run) runs it on a fresh clone",
     "make test-loaded": "the suite itself with two CPU hogs beside it; run before every stop (README, Tests)",
     "python": "the word in prose (write `.venv/bin/python` for `python`), not a command line",
-    "make bench": "the 15-minute measurement that writes docs/bench/ and the README's tables; every step of it "
-                  "runs in tests/test_bench_*.py and `python -m cylplan bench --quick` above",
+    "make bench": "the 15-minute measurement that writes docs/bench/ and the README's tables: its first step "
+                  "(benchmarks/run.py) runs shortened by the test switch in tests/test_benchmarks.py, its "
+                  "second as `python -m cylplan bench --quick` above",
     "make sizing": "the Hub sizing measurement (minutes of N simulated students); its notebooks run in the suite",
     "make screens": "re-runs tests/test_pages_browser.py and test_viz_browser.py, which the suite runs",
     "make": "the word in prose (`make` installs …), not a command line",

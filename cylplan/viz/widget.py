@@ -115,9 +115,19 @@ class Viewer(anywidget.AnyWidget):
         Returns False (and draws nothing) when the scenes differ in their arm or
         number of obstacles: then call ``show_scene``.
         """
+        commands = self._scene_changes(scene, q)
+        if commands is None:
+            return False
+        self.apply(commands)
+        self.say()
+        return True
+
+    def _scene_changes(self, scene, q) -> list | None:
+        """The commands that turn the last scene into ``scene`` (None if it must be drawn anew); the labels and
+        the words follow, the words to be sent by the caller's ``say``."""
         old = self.scene
         if old is None or len(old.obstacles) != len(scene.obstacles) or old.arm != scene.arm:
-            return False
+            return None
         commands = []
         for i, (a, b) in enumerate(zip(old.obstacles, scene.obstacles)):
             if (a.radius, a.height) != (b.radius, b.height):
@@ -128,25 +138,27 @@ class Viewer(anywidget.AnyWidget):
             q = np.append(scene.arm.ik(scene.start), 0.0)
         commands += ms.arm_pose_commands(scene.arm, q)
         self.scene = scene
-        self.apply(commands)
         self.labels = ms.obstacle_labels(scene)
-        self.say(scene=words.scene_words(scene), pose=words.pose_words(scene.arm, q))
-        return True
+        self._said.update(scene=words.scene_words(scene), pose=words.pose_words(scene.arm, q))
+        return commands
 
     def update_plan(self, scene, plan) -> None:
         """Redraw only what a replan changes: moved obstacles, the markers and the path (the scene editor's drag).
 
         Everything else (floor, workspace, arm, camera) stays as drawn, so a
-        drag sends a few kilobytes per move instead of the whole scene.
+        drag sends a few kilobytes per move instead of the whole scene, in one
+        message and one change of the words: in a browser without a GPU every
+        message and every change costs the page a frame, and a drag is many moves.
         """
         q = plan.joints[0] if len(plan.joints) else None
-        if not self.update_scene(scene, q):
+        commands = self._scene_changes(scene, q)
+        if commands is None:
             self.show_scene(scene, plan)
             return
         if len(plan.virtual_goals) == self._virtual_goals_drawn:
-            commands = ms.marker_move_commands(scene, plan.virtual_goals)
+            commands += ms.marker_move_commands(scene, plan.virtual_goals)
         else:
-            commands = ms.marker_commands(scene, plan.virtual_goals)
+            commands += ms.marker_commands(scene, plan.virtual_goals)
         self._virtual_goals_drawn = len(plan.virtual_goals)
         self.apply(commands + ms.path_commands(plan.points))
         self.say(path=words.path_words(plan.points, f"The planned path ({plan.status.value})"))
