@@ -240,6 +240,16 @@ def open_from_file_browser(page, name: str, timeout_ms: int = SLOW_MS) -> None:
     accept_kernel_dialog(page)
 
 
+def open_folder(page, path: str, timeout_ms: int = SLOW_MS) -> None:
+    """Show folder ``path`` (from the served root) in the Lab's file browser, as a student does: the home
+    breadcrumb, then a double-click on each folder on the way."""
+    page.locator("#filebrowser .jp-BreadCrumbs-home").first.click(timeout=timeout_ms)
+    crumbs = "(p) => document.querySelector('#filebrowser .jp-BreadCrumbs').textContent.includes(p)"
+    for part in path.strip("/").split("/"):
+        page.locator(".jp-DirListing-itemText", has_text=part).first.dblclick(timeout=timeout_ms)
+        page.wait_for_function(crumbs, arg=part, timeout=timeout_ms)
+
+
 def close_tabs(page) -> None:
     """Close every document tab of the Lab, discarding changes: a notebook that ran is not saved by the tests."""
     icons = page.locator(".lm-DockPanel-tabBar .lm-TabBar-tab .lm-TabBar-tabCloseIcon")  # a lone Launcher has none

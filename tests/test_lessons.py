@@ -92,6 +92,17 @@ def test_check_in_a_kernel_grades_in_other_processes():
     assert check("fk", lambda q, arm: np.zeros(3)).score == 0.0
 
 
+def test_a_cells_points_read_as_a_number_by_nbgrader_and_in_words_by_the_student():
+    from IPython.core.formatters import DisplayFormatter
+    from nbgrader.utils import get_partial_grade
+
+    half = check("fk", lambda q, arm: np.zeros(3)).points(2)
+    shown, _ = DisplayFormatter().format(half)
+    assert shown["text/plain"] == "0.0" and shown["text/html"] == "<p>0 of 2 points</p>"
+    full, _ = DisplayFormatter().format(check("fk", SOLUTIONS["fk"]).points(2))
+    assert get_partial_grade({"data": full}, 2) == 2.0 and "2 of 2 points" in full["text/html"]
+
+
 # ----------------------------------------------------------------------------- wrong answers
 class DefaultArm:
     """What a student hard-codes: the default arm's numbers."""

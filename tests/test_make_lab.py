@@ -4,8 +4,9 @@ The test types `make lab PORT=<free port>` in a copy of the checkout (tests/door
 new home folder and no test switch; waits for the URL it prints; opens that URL in headless Chromium;
 sees `00-welcome` rendered; runs it; checks the server shows only the classroom; then runs `04-collisions`,
 saves it, shuts its kernel down and opens it again (the next day, with a new kernel): no "Error displaying
-widget", and the 3-D view says in words to run its cell again. Finally it stops `make lab` as Ctrl-C in its
-terminal would and checks that nothing it started is left.
+widget", and the 3-D view says in words to run its cell again. It opens every released lesson from the file
+browser and runs it (the checks' sentences and points, axe-core on the outputs). Finally it stops `make lab`
+as Ctrl-C in its terminal would and checks that nothing it started is left.
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ import urllib.request
 import pytest
 
 from . import doors
-from .browser import (SLOW_MS, accept_kernel_dialog, browser, close_tabs, free_port, keep_screenshot,
-                      open_from_file_browser, require_chromium, run_all_cells, shut_down_kernels)
+from .browser import (SLOW_MS, accept_kernel_dialog, axe_violations, browser, close_tabs, free_port, keep_screenshot,
+                      open_folder, open_from_file_browser, require_chromium, run_all_cells, shut_down_kernels)
 from .test_pages_browser import check_page
 
 pytestmark = pytest.mark.integration
@@ -226,3 +227,33 @@ def test_every_committed_notebook_opens_without_a_widget_error(lab):
             pass
         for session in served.api("sessions"):
             served.api(f"sessions/{session['id']}", method="DELETE")
+
+
+def test_every_released_lesson_run_all_as_a_student_meets_wcag_21_aa(lab):
+    """Each released lesson, as a student meets it before writing anything: opened from the file browser of
+    the Lab `make lab` serves, Run All. Every check says "not attempted" once (no traceback), its points read
+    "0 of N points" (nbgrader reads the same output's plain text, 0.0), and axe-core finds no WCAG 2.1 A/AA
+    violation in the output areas."""
+    served, page = lab
+    lessons = sorted(p.name for p in (served.repo / "classroom" / "lessons").iterdir() if p.is_dir())
+    assert len(lessons) == 8, lessons
+    if not page.url.startswith(f"{served.base}/lab"):
+        page.goto(f"{served.base}/lab/tree/lessons?token={served.token}")
+    for lesson in lessons:
+        close_tabs(page)
+        shut_down_kernels(served.base, served.token)
+        open_folder(page, f"lessons/{lesson}")
+        open_from_file_browser(page, f"{lesson}.ipynb")
+        run_all_cells(page)
+        wait_until_run(page)
+        outputs = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output')].map(e => e.innerText)")
+        assert not [t for t in outputs if "Traceback" in t or "Error" in t.split(":")[0]], (lesson, outputs)
+        checks = json.loads((served.repo / "classroom" / "lessons" / lesson / f"{lesson}.ipynb").read_text())
+        expected = sum("check(" in "".join(c["source"]) for c in checks["cells"] if c["cell_type"] == "code")
+        said = [t for t in outputs if re.match(r"\[[\w-]+\] not attempted: ", t)]
+        assert len(said) == expected and not [t for t in said if t.count("not attempted") > 1], (lesson, said)
+        worded = [t for t in outputs if re.fullmatch(r"0 of [0-9.]+ points", t.strip())]  # not a bare 0.0
+        assert len(worded) == expected, (lesson, outputs)
+        keep_screenshot(page, f"make-lab-{lesson}")
+        violations = axe_violations(page)
+        assert not violations, f"axe-core finds WCAG 2.1 A/AA violations in {lesson}'s outputs: {violations}"

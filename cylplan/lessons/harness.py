@@ -30,6 +30,22 @@ from . import sandbox
 from .sandbox_child import TooBig, plain
 
 
+class Points(float):
+    """A cell's partial credit: a number for nbgrader (its plain-text output, ``0.5``), and in words for the
+    student who reads the cell's output in the Lab (``0.5 of 2 points``)."""
+
+    def __new__(cls, value: float, max_points: float):
+        points = super().__new__(cls, value)
+        points.max_points = float(max_points)
+        return points
+
+    def __reduce__(self):
+        return Points, (float(self), self.max_points)
+
+    def _repr_html_(self) -> str:
+        return f"<p>{float(self):g} of {self.max_points:g} points</p>"
+
+
 @dataclass(frozen=True)
 class Feedback:
     """What a check says: ``passed``, ``attempted``, ``score`` (0 to 1) and ``message``.
@@ -44,9 +60,9 @@ class Feedback:
     message: str
     cases: int = 0
 
-    def points(self, max_points: float) -> float:
-        """Partial credit for nbgrader: the score times the cell's points."""
-        return round(float(self.score) * float(max_points), 4)
+    def points(self, max_points: float) -> Points:
+        """Partial credit for nbgrader: the score times the cell's points (``Points``: a float)."""
+        return Points(round(float(self.score) * float(max_points), 4), max_points)
 
     def __str__(self) -> str:
         """The sentence as a student reads it, wrapped to 100 columns (nbgrader's feedback does not wrap)."""
