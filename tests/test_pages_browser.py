@@ -121,14 +121,35 @@ def check_keyboard(page, viewer) -> None:
 
 
 def check_slider_keys(page, box) -> None:
-    """A slider of the explorer, by keyboard: its handle has the label's name, and an arrow moves it."""
+    """A slider of the explorer, by keyboard: its handle has the label's name, and an arrow moves it (the
+    other arrow, if the handle is at its end)."""
     handle = box.locator('.widget-slider [role="slider"]').first
     name, value = handle.get_attribute("aria-label"), handle.get_attribute("aria-valuenow")
     assert name, "a slider's handle has no accessible name"
+    handle.scroll_into_view_if_needed()
     handle.focus()
-    page.keyboard.press("ArrowRight")
-    time.sleep(0.5)
-    assert handle.get_attribute("aria-valuenow") != value, f"ArrowRight did not move the slider {name!r}"
+    for key in ("ArrowRight", "ArrowLeft"):
+        page.keyboard.press(key)
+        deadline = time.time() + 10
+        while time.time() < deadline and handle.get_attribute("aria-valuenow") == value:
+            time.sleep(0.1)
+        if handle.get_attribute("aria-valuenow") != value:
+            return
+    raise AssertionError(f"neither arrow key moved the slider {name!r}")
+
+
+def check_every_explorer_by_keyboard(page, stem: str) -> None:
+    """Every explorer (a box holding a 3-D view and sliders) answers the keyboard: its first slider moves by
+    the arrow keys. Its buttons and toggles are HTML buttons and inputs, which the keyboard reaches by Tab."""
+    boxes = page.locator(".widget-vbox:has(.cylplan-viewer):has(.widget-slider)")
+    explorers = [boxes.nth(k) for k in range(boxes.count())]
+    innermost = [b for b in explorers if not b.locator(".widget-vbox:has(.cylplan-viewer):has(.widget-slider)").count()]
+    for box in innermost:
+        check_slider_keys(page, box)
+    untabbable = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output button, "
+                               ".jp-OutputArea-output input')].filter(e => e.tabIndex < 0 && !e.disabled)"
+                               ".map(e => e.textContent || e.type)")
+    assert not untabbable, f"{stem}: controls the keyboard cannot reach: {untabbable}"
 
 
 def check_typed_value(page, control_text: str, typed: str) -> None:
@@ -292,6 +313,7 @@ def check_page(page, stem: str) -> None:
                      if page.locator(".widget-vbox", has=viewers.nth(k)).filter(
                          has=page.get_by_text("show vectors", exact=True)).count())
         check_vector_toggles(page, index, has_mode=False)
+    check_every_explorer_by_keyboard(page, stem)  # last: it moves a slider of every explorer
 
 
 # The notebooks another browser test already runs in full get these checks there, in the same kind of page:
