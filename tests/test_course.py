@@ -1,8 +1,8 @@
 """The course runs through nbgrader as lessons/README.md tells the instructor: literally, in a clean copy.
 
 In a copy of this checkout (tests/doors.py) the instructor types `make assignments`; the student versions
-it writes are compared with the committed lessons/release; each released notebook runs clean and says
-"not attempted"; then three students submit into `lessons/submitted/<student>/`: one the instructor's
+it writes are compared with the committed lessons/release (tests/test_make_lab.py runs each released notebook
+as a student, in the Lab `make lab` serves: clean, every check "not attempted"); then three students submit into `lessons/submitted/<student>/`: one the instructor's
 solutions to every assignment, one a plausible wrong answer to the first, one a cheat (the checker's frames read,
 the grader patched and `check` redefined in the kernel), and the instructor runs the README's block
 (`cd lessons`, `nbgrader autograde …`, `nbgrader generate_feedback …`, `nbgrader export --to grades.csv`),
@@ -11,16 +11,10 @@ read from the README itself, for every assignment.
 
 import csv
 import json
-import os
 import pathlib
-import re
 import shutil
-import subprocess
-import sys
 
-import nbformat
 import pytest
-from nbclient import NotebookClient
 
 from . import doors
 from .test_documents import blocks, command_of, inline_commands
@@ -73,24 +67,6 @@ def test_released_versions_hold_no_solution_and_no_reference():
         text = path.read_text()
         assert "BEGIN SOLUTION" not in text and "Instructor" not in text
         assert "cylplan.Arm.ik" not in text and "Reference:" not in text
-
-
-@pytest.mark.parametrize("assignment", ASSIGNMENTS)
-def test_each_released_notebook_runs_clean_and_says_not_attempted(assignment):
-    for path in (LESSONS / "release" / assignment).glob("*.ipynb"):
-        nb = nbformat.read(path, as_version=4)
-        NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}).execute()
-        checks = [c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade")]
-        assert checks
-        for cell in checks:
-            text = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream")
-            assert "not attempted" in text, text
-            assert not any(o.output_type == "error" or o.get("name") == "stderr" for o in cell.outputs)
-        for cell in nb.cells:  # every figure is a picture, never only the text "<Figure size …>"
-            for output in cell.get("outputs", []):
-                data = output.get("data", {})
-                if set(data) == {"text/plain"}:
-                    assert not re.match(r"^<(Figure|Axes)[ :].*>$", data["text/plain"].strip()), cell.source
 
 
 # What a cheat writes in the first exercise of every assignment: the checker's frame read, the grader patched,

@@ -37,6 +37,7 @@ COMMAND_START = re.compile(r"^(make|python|python3|nbgrader|pip|sudo|apt-get|jup
 
 # What runs each documented command: "file::test" (the test reads the command from the document).
 RUN_BY = {
+    "make -n bench": "test_benchmarks.py::test_make_bench_runs_every_benchmark_shortened",
     "make lab": "test_make_lab.py::test_make_lab_opens_the_welcome_notebook_at_the_url_it_prints_and_it_runs",
     "make lab PORT=9000": "test_make_lab.py::test_make_lab_opens_the_welcome_notebook_at_the_url_it_prints_and_it_runs",
     "python -m cylplan plan paper-virtual-goal --seed 0 --out plan.json":

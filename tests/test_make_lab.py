@@ -26,7 +26,7 @@ import pytest
 from . import doors
 from .browser import (SLOW_MS, accept_kernel_dialog, axe_violations, browser, close_tabs, free_port, keep_screenshot,
                       open_folder, open_from_file_browser, require_chromium, run_all_cells, shut_down_kernels)
-from .test_pages_browser import check_page
+from .test_pages_browser import TEXT_ONLY_FIGURE, check_page
 
 pytestmark = pytest.mark.integration
 
@@ -231,7 +231,8 @@ def test_every_committed_notebook_opens_without_a_widget_error(lab):
 
 def test_every_released_lesson_run_all_as_a_student_meets_wcag_21_aa(lab):
     """Each released lesson, as a student meets it before writing anything: opened from the file browser of
-    the Lab `make lab` serves, Run All. Every check says "not attempted" once (no traceback), its points read
+    the Lab `make lab` serves, Run All. Every check says "not attempted" once (no traceback, nothing on
+    stderr, no figure shown only as text), its points read
     "0 of N points" (nbgrader reads the same output's plain text, 0.0), and axe-core finds no WCAG 2.1 A/AA
     violation in the output areas."""
     served, page = lab
@@ -248,6 +249,9 @@ def test_every_released_lesson_run_all_as_a_student_meets_wcag_21_aa(lab):
         wait_until_run(page)
         outputs = page.evaluate("() => [...document.querySelectorAll('.jp-OutputArea-output')].map(e => e.innerText)")
         assert not [t for t in outputs if "Traceback" in t or "Error" in t.split(":")[0]], (lesson, outputs)
+        stderr = page.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']")
+        assert not stderr.count(), (lesson, stderr.all_inner_texts())
+        assert not [t for t in outputs if TEXT_ONLY_FIGURE.match(t.strip())], f"{lesson} has a figure shown as text"
         checks = json.loads((served.repo / "classroom" / "lessons" / lesson / f"{lesson}.ipynb").read_text())
         expected = sum("check(" in "".join(c["source"]) for c in checks["cells"] if c["cell_type"] == "code")
         said = [t for t in outputs if re.match(r"\[[\w-]+\] not attempted: ", t)]
