@@ -37,4 +37,4 @@ def test_make_bench_runs_every_benchmark_shortened():
     assert re.search(r"drag, last move to last redraw +[0-9.]+ ms", out) or "skipped" in out, out
     if os.environ.get("CI"):  # CI installs Chromium and the firmware tools (not roboticstoolbox: make bench does)
         assert "SceneEditor in JupyterLab, headless Chromium:\n  skipped" not in out, out
-        assert "firmware controllers skipped" not in out and "AVR firmware in simavr" in out, out
+        assert re.search(r"AVR firmware in simavr, pty +([0-9]+ sets/s|not measured in)", out), out
