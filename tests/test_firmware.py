@@ -276,27 +276,36 @@ def test_res_after_an_estop_at_speed_homes_again_before_anything_moves(avr):
 def test_the_hardware_cell_says_the_arm_homed_again_after_an_estop_at_speed(avr, monkeypatch):
     """Notebook 08's cell on the simulated board: an e-stop in the middle of a stream, then Clear e-stop. The
     board homes again (its steppers were stopped at speed), and the cell says so and offers Stream, not
-    Resume (the arm is at home, not where the stream stopped)."""
+    Resume (the arm is at home, not where the stream stopped).
+
+    The stream runs q2 and q3 at 90 % of their speed limit, so the board is still chasing its targets when
+    the e-stop comes, however late a loaded machine sends the sets. A board that had caught up and stood
+    still was stopped at rest, rightly offers Resume, and the test tries again (three times at most)."""
     from types import SimpleNamespace
 
     from cylplan import widgets as W
 
     monkeypatch.setattr(cylplan, "RUNNING_AS_TEST", False)
-    t = np.linspace(0.0, 1.0, 200)[:, None]
-    plan = SimpleNamespace(joints=np.array([0.05, 5.0, 5.0, -3.0]) + t * np.array([0.3, 40.0, 40.0, 0.5]))
-    cell = W.HardwareCell(plan, avr.url, rate_hz=50)
-    try:
-        cell.workspace_clear.value = True
-        cell.stream()
-        deadline = time.monotonic() + 120
-        while not (cell.run is not None and cell.run.last_acknowledged > 40) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        cell.estop()
-        cell._thread.join(timeout=30)
-        assert cell.state == "e-stopped"
-        cell.clear_estop()
-        assert cell.state == "e-stop cleared" and "homed its joints again" in cell.summary(), cell.summary()
-        assert "press Stream" in cell.summary() and "Resume" not in cell.summary()
-        assert cell.link.status()["last"] == -1
-    finally:
-        cell.close()
+    t = np.arange(200)[:, None] / 199
+    plan = SimpleNamespace(joints=np.array([0.05, 5.0, 5.0, -3.0]) + t * np.array([0.3, 358.2, 358.2, 0.5]))
+    for attempt in range(3):
+        cell = W.HardwareCell(plan, avr.url, rate_hz=50)
+        try:
+            cell.workspace_clear.value = True
+            cell.stream()
+            deadline = time.monotonic() + 120
+            while not (cell.run is not None and cell.run.last_acknowledged > 40) and time.monotonic() < deadline:
+                time.sleep(0.02)
+            cell.estop()
+            cell._thread.join(timeout=30)
+            assert cell.state == "e-stopped"
+            cell.clear_estop()
+            said = cell.summary()
+            if "press Resume" in said and attempt < 2:  # stopped at rest: not the case under test
+                continue
+            assert cell.state == "e-stop cleared" and "homed its joints again" in said, said
+            assert "press Stream" in said and "Resume" not in said
+            assert cell.link.status()["last"] == -1
+            return
+        finally:
+            cell.close()
