@@ -35,6 +35,7 @@ def test_make_bench_runs_every_benchmark_shortened():
     for section in SECTIONS:
         assert section in out, f"no {section!r} in:\n{out}"
     assert re.search(r"drag, last move to last redraw +[0-9.]+ ms", out) or "skipped" in out, out
+    assert "not measured" not in out, out  # its e-stops on a loaded machine are waited out and measured again
     if os.environ.get("CI"):  # CI installs Chromium and the firmware tools (not roboticstoolbox: make bench does)
         assert "SceneEditor in JupyterLab, headless Chromium:\n  skipped" not in out, out
-        assert re.search(r"AVR firmware in simavr, pty +([0-9]+ sets/s|not measured in)", out), out
+        assert re.search(r"AVR firmware in simavr, pty +[0-9]+ sets/s", out), out

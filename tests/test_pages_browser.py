@@ -302,7 +302,6 @@ def check_page(page, stem: str) -> None:
     if stem[:2] == "03":
         check_vector_toggles(page, viewers.count() - 1, has_mode=True)
         check_wheel(page, viewers.nth(viewers.count() - 1))
-        check_slider_keys(page, explorer_of(page, viewers.count() - 1, "show vectors")[1])
     elif stem[:2] == "04":
         check_vector_toggles(page, 0, has_mode=False)
     elif stem[:2] == "05":

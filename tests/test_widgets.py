@@ -335,6 +335,19 @@ def test_scene_editor_replan_moves_markers_instead_of_replacing_them(six):
     np.testing.assert_allclose(np.array(goal).reshape(4, 4).T[:3, 3], editor.scene.goal / 1000.0)
 
 
+def test_scene_editor_replan_is_one_message_and_one_change_of_the_words(six):
+    """Without a GPU every message costs the page a frame: a replan's scene, marker and path changes go in one
+    message, and its description changes once."""
+    scene, _ = six
+    editor = W.SceneEditor(scene, background=False)
+    messages, described = [], []
+    editor.viewer.send = lambda content, buffers=None: messages.append(content)
+    editor.viewer.observe(lambda change: described.append(change["new"]), "description")
+    editor.x.value = editor.x.value + 5.0  # an obstacle moves: the scene changes as well as the path
+    assert [m["type"] for m in messages] == ["commands"] and len(described) == 1
+    assert "planned path" in described[0].lower()
+
+
 @pytest.mark.parametrize("notebook", [f"{k:02d}" for k in range(1, 10)])
 def test_each_notebook_quiz_says_right_and_wrong(notebook):
     from cylplan.widgets.quiz import quiz
