@@ -18,8 +18,11 @@ COMPILED_SOURCES := $(addprefix cylplan/,$(addsuffix .py,_kinematics arm collisi
 # reopened the next day shows its explorers; no news toast over the page. The Hub image and Binder's
 # postBuild install the same file.
 LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings
+# Every Jupyter server started from the environment loads cylplan.lab_server, which sends kernel messages
+# at once (no Nagle delay: 40 ms a round trip, most of a drag's delay). The Hub image and postBuild too.
+SERVER_CONFIG := $(VENV)/etc/jupyter/jupyter_server_config.d
 
-$(STAMP): pyproject.toml requirements.txt setup.py overrides.json $(COMPILED_SOURCES)
+$(STAMP): pyproject.toml requirements.txt setup.py overrides.json jupyter-config/jupyter_server_config.d/cylplan.json $(COMPILED_SOURCES)
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
@@ -28,6 +31,7 @@ $(STAMP): pyproject.toml requirements.txt setup.py overrides.json $(COMPILED_SOU
 	@for plugin in create-assignment formgrader course-list; do \
 	  $(VENV)/bin/jupyter labextension disable --level=sys_prefix @jupyter/nbgrader:$$plugin >/dev/null 2>&1 || true; done
 	@mkdir -p $(LAB_SETTINGS) && cp overrides.json $(LAB_SETTINGS)/overrides.json
+	@mkdir -p $(SERVER_CONFIG) && cp jupyter-config/jupyter_server_config.d/cylplan.json $(SERVER_CONFIG)/cylplan.json
 	@touch $(STAMP)
 
 # OMPL (the bench extra, requirements-bench.txt) for the tests that compare with RRT-Connect, kept out of

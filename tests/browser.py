@@ -101,8 +101,8 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
-    """JupyterLab serving ``root`` on 127.0.0.1 with a temporary config and runtime dir."""
+def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test", options: tuple[str, ...] = ()):
+    """JupyterLab serving ``root`` on 127.0.0.1 with a temporary config and runtime dir (and ``options``)."""
     port = free_port()
     labconfig = root / ".jupyter-config" / "labconfig"
     labconfig.mkdir(parents=True, exist_ok=True)
@@ -118,7 +118,7 @@ def jupyter_lab(root: pathlib.Path, token: str = "cylplan-test"):
     jupyter = pathlib.Path(sys.executable).with_name("jupyter")
     command = [str(jupyter), "lab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
                f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}",
-               "--LabApp.news_url=", "--ServerApp.disable_check_xsrf=True"]
+               "--LabApp.news_url=", "--ServerApp.disable_check_xsrf=True", *options]
     if os.geteuid() == 0:
         command.append("--allow-root")
     log = open(root / "jupyter.log", "w")

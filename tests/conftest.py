@@ -35,7 +35,7 @@ INTEGRATION = frozenset({
     "test_cli.py", "test_cli_hostile.py", "test_compiled.py", "test_planner_hostile.py", "test_bench_runner.py",
     "test_benchmarks.py",
     "test_bench_rrt_connect.py",
-    "test_deploy.py",
+    "test_deploy.py", "test_lab_server.py",
     "test_lessons.py", "test_classroom.py",  # every check runs the answer in a process of its own
 })
 

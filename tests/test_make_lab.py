@@ -12,8 +12,6 @@ as Ctrl-C in its terminal would and checks that nothing it started is left.
 from __future__ import annotations
 
 import json
-import os
-import pathlib
 import re
 import subprocess
 import threading
@@ -26,6 +24,7 @@ import pytest
 from . import doors
 from .browser import (SLOW_MS, accept_kernel_dialog, axe_violations, browser, close_tabs, free_port, keep_screenshot,
                       open_folder, open_from_file_browser, require_chromium, run_all_cells, shut_down_kernels)
+from .sockets import sends_at_once, server_connections
 from .test_pages_browser import TEXT_ONLY_FIGURE, check_page
 
 pytestmark = pytest.mark.integration
@@ -130,6 +129,10 @@ def test_make_lab_opens_the_welcome_notebook_at_the_url_it_prints_and_it_runs(la
     time.sleep(1.0)
     keep_screenshot(page, "make-lab-welcome")
     assert errors_in_page(page) == []
+    # The page's kernel websocket sends at once (cylplan.lab_server, which make enables): no Nagle delay.
+    pid, connections = server_connections(served.port)
+    assert any(sends_at_once(pid, fd) for fd in connections.values()), \
+        "no connection of make lab's server sends at once: cylplan.lab_server is not loaded"
     check_page(page, "00-welcome")
 
 
