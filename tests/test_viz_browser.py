@@ -104,6 +104,11 @@ def server(tmp_path_factory):
         nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
         nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
         nbformat.write(nb, root / f"viewer-{ui}.ipynb")
+    editor = nbformat.v4.new_notebook()
+    editor.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    editor.cells = [nbformat.v4.new_code_cell("import cylplan\nfrom cylplan.widgets import SceneEditor\n"
+                                              "SceneEditor(cylplan.Scene.example('paper-six-obstacles'))")]
+    nbformat.write(editor, root / "editor.ipynb")
     with jupyter_lab(root) as (url, token):
         yield url, token
 
@@ -137,3 +142,43 @@ def test_viewer_widget_in_jupyterlab_renders_and_follows_a_slider(tmp_path, serv
         again = _canvas_shot(page)
         assert obstacle_red_fraction(again) > 0.002, "after a reload the viewer was empty: no replay"
         assert changed_fraction(after, again) < 0.02, "after a reload the viewer shows another scene"
+
+
+COUNT_SHADERS = """() => {
+  window.__shadersCompiled = 0;
+  for (const gl of [WebGLRenderingContext, WebGL2RenderingContext]) {
+    const compile = gl.prototype.compileShader;
+    gl.prototype.compileShader = function (shader) { window.__shadersCompiled += 1; return compile.call(this, shader); };
+  }
+}"""
+
+
+def move_goal_and_wait_until_drawn(page, key: str) -> None:
+    view = page.locator(".cylplan-viewer").first
+    before = int(view.get_attribute("data-commands-applied") or 0)
+    page.locator(".widget-slider", has=page.locator(".widget-label", has_text="goal y")).first \
+        .locator(".noUi-handle").first.focus()
+    page.keyboard.press(key)
+    page.wait_for_function("""(before) => { const v = document.querySelector('.cylplan-viewer');
+      const applied = Number(v.dataset.commandsApplied || 0);
+      return applied > before && Number(v.dataset.commandsDrawn || 0) === applied; }""", arg=before, timeout=SLOW_MS)
+
+
+def test_a_replan_compiles_no_shader_and_every_material_it_replaces_is_disposed(server):
+    """meshcat disposes a replaced object's material, and three.js then deletes its shader program if no other
+    material uses it: each replan's new path compiled the path's shader again (in software WebGL about 15 ms
+    a frame). The view disposes replaced materials after the next frame, so a replan compiles nothing."""
+    url, token = server
+    with browser(1200, 900) as page:
+        open_and_run(page, url, token, "editor.ipynb")
+        page.wait_for_selector(".cylplan-viewer[data-commands-drawn]", timeout=SLOW_MS)
+        move_goal_and_wait_until_drawn(page, "ArrowLeft")  # the first replan may meet a material kind first
+        page.evaluate(COUNT_SHADERS)
+        for key in ("ArrowLeft", "ArrowRight", "ArrowRight", "ArrowLeft"):
+            move_goal_and_wait_until_drawn(page, key)
+        compiled = page.evaluate("() => window.__shadersCompiled")
+        waiting = page.evaluate("async () => (await window.__cylplanMeshCat).THREE.materialsWaitingDisposal()")
+        replans = int(page.locator(".cylplan-viewer").first.get_attribute("data-commands-applied"))
+    assert replans > 0
+    assert compiled == 0, f"4 replans compiled {compiled} shaders: a replaced material took its program with it"
+    assert waiting == 0, f"{waiting} replaced materials were never disposed"

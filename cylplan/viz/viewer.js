@@ -18,12 +18,33 @@ function loadMeshCat(model) {
       const module = { exports: {} };
       // Passing module/exports (and no define) makes the UMD wrapper take its CommonJS branch.
       new Function("module", "exports", "define", source)(module, module.exports, undefined);
+      disposeMaterialsAfterTheNextFrame(module.exports.THREE);
       resolve(module.exports);
     };
     model.on("msg:custom", onBundle);
     model.send({ type: "need-bundle" });
   });
   return window.__cylplanMeshCat;
+}
+
+// three.js deletes a shader program when the last material drawn with it is disposed, and meshcat disposes
+// an object's material as it replaces the object. So each replan's new path compiled the path's shader
+// again: in software WebGL about 15 ms of the GPU process's time per frame, per move of a drag. Materials
+// given up are disposed after the next frame instead, when their successors already hold the program.
+// (window.cylplanDisposeMaterialsAtOnce = true restores three.js's way: the drag benchmark's baseline.)
+function disposeMaterialsAfterTheNextFrame(THREE) {
+  const proto = THREE.Material.prototype;
+  const dispose = proto.dispose;
+  const waiting = new Set();
+  proto.dispose = function () {
+    if (window.cylplanDisposeMaterialsAtOnce) return dispose.call(this);
+    waiting.add(this);
+  };
+  THREE.disposeWaitingMaterials = () => {
+    for (const material of waiting) dispose.call(material);
+    waiting.clear();
+  };
+  THREE.materialsWaitingDisposal = () => waiting.size; // for the browser tests
 }
 
 function softwareWebGL() {
@@ -159,13 +180,26 @@ async function render({ model, el }) {
   const viewer = new MeshCat.Viewer(pane, false, renderer);
   let alive = true;
   let frameAsked = false;
+  let applied = 0, drawnFor = 0; // batches of commands applied, and the count the last frame drawn showed
+  const afterThisTask = (callback) => {
+    const channel = new MessageChannel();
+    channel.port1.onmessage = callback;
+    channel.port2.postMessage(null);
+  };
   const drawFrame = () => {
     frameAsked = false;
     if (!alive) return;
     frame.dataset.framesDrawn = String(Number(frame.dataset.framesDrawn || 0) + 1); // for the browser tests
     viewer.animator.update(); // a playing animation marks the view dirty, which asks for the next frame
     if (viewer.needs_render) viewer.render();
+    MeshCat.THREE.disposeWaitingMaterials();
     placeLabels();
+    if (drawnFor !== applied) {
+      // The frame's pixels reach the page in the commit that follows this task: mark them drawn after it.
+      const shown = applied;
+      drawnFor = shown;
+      afterThisTask(() => { frame.dataset.commandsDrawn = String(shown); });
+    }
   };
   const askFrame = () => {
     if (frameAsked || !alive) return;
@@ -240,9 +274,11 @@ async function render({ model, el }) {
   };
   const overlaps = (a, b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
   const LABEL_GAP = 6; // px between a label and its point: a marker's top half stays in view
+  // The sizes the key reads are kept by a ResizeObserver: reading them here would force a layout every frame.
+  let paneWidth = pane.clientWidth, paneHeight = pane.clientHeight, legendHeight = legend.offsetHeight;
   const placeLabels = () => {
-    const w = pane.clientWidth, h = pane.clientHeight;
-    const key = `${w}x${h}:${legend.offsetHeight}:${labelItems.length}:` + viewer.camera.matrixWorld.elements.join(",");
+    const w = paneWidth, h = paneHeight;
+    const key = `${w}x${h}:${legendHeight}:${labelItems.length}:` + viewer.camera.matrixWorld.elements.join(",");
     if (key === placedFor) return;
     placedFor = key;
     const shown = [];
@@ -289,9 +325,14 @@ async function render({ model, el }) {
   drawLegend(legend, model.get("legend"));
   askFrame();
 
-  const observer = new ResizeObserver(() => viewer.set_3d_pane_size()); // which marks the view dirty
+  const observer = new ResizeObserver(() => {
+    paneWidth = pane.clientWidth;
+    paneHeight = pane.clientHeight;
+    legendHeight = legend.offsetHeight;
+    viewer.set_3d_pane_size(); // which marks the view dirty
+  });
   observer.observe(pane);
-  let applied = 0;
+  observer.observe(legend);
   // Without a GPU every frame is drawn in software, and a drag sends a batch of commands per move: while
   // batches keep coming (within SHARP_AFTER_MS of each other) draw at half resolution, a quarter of the
   // pixels, then sharp again once they stop. With a GPU nothing changes.
@@ -312,6 +353,7 @@ async function render({ model, el }) {
       frame.dataset.resolution = "half";
     }
     lastBatch = now;
+    if (frame.dataset.resolution !== "half") return; // a single move was drawn sharp: nothing to redraw
     clearTimeout(sharpTimer);
     sharpTimer = setTimeout(sharp, SHARP_AFTER_MS);
   };
@@ -342,6 +384,7 @@ async function render({ model, el }) {
     model.off("msg:custom", onCommands);
     observer.disconnect();
     sliders.disconnect();
+    MeshCat.THREE.disposeWaitingMaterials();
     viewer.renderer.dispose();
     viewer.renderer.forceContextLoss();
   };
