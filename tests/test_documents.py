@@ -33,7 +33,8 @@ pytestmark = pytest.mark.integration
 ROOT = doors.ROOT
 DOCUMENTS = ("README.md", "lessons/README.md", "lessons/INSTRUCTOR.md", "docs/deploy.md", "firmware/README.md")
 SHELL_FENCES = ("", "sh", "bash", "shell", "console")
-COMMAND_START = re.compile(r"^(make|python|python3|nbgrader|pip|sudo|apt-get|jupyter|helm|docker|cd|npm)\b")
+# A command word, then a space or the end: `jupyter lab` is a command, `jupyter-config/` a folder.
+COMMAND_START = re.compile(r"^(make|python|python3|nbgrader|pip|sudo|apt-get|jupyter|helm|docker|cd|npm)(?=\s|$)")
 
 # What runs each documented command: "file::test" (the test reads the command from the document).
 RUN_BY = {
