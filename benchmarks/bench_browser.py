@@ -88,15 +88,19 @@ def notebook(root: pathlib.Path, name: str, cells: list[str]) -> None:
     nbformat.write(nb, root / name)
 
 
-def round_trip_ms(options: tuple[str, ...]) -> float:
-    """Median round trip of a widget message from the page to the kernel and back, in a Lab with ``options``."""
+def pinged_ms(page) -> float:
+    """Median round trip of a widget message from the page to the kernel and back (the PING cell has run)."""
+    page.wait_for_function("() => typeof window.cylplanPing === 'function'", timeout=300_000)
+    time.sleep(1.0)
+    return statistics.median(page.evaluate("(n) => window.cylplanPing(n)", sized(40, 5)))
+
+
+def round_trip_without_extension_ms() -> float:
     root = pathlib.Path(tempfile.mkdtemp())
     notebook(root, "ping.ipynb", [PING])
-    with jupyter_lab(root, options=options) as (url, token), browser(1200, 1000) as page:
+    with jupyter_lab(root, options=(WITHOUT_EXTENSION,)) as (url, token), browser(1200, 1000) as page:
         open_and_run(page, url, token, "ping.ipynb")
-        page.wait_for_function("() => typeof window.cylplanPing === 'function'", timeout=300_000)
-        time.sleep(1.0)
-        return statistics.median(page.evaluate("(n) => window.cylplanPing(n)", sized(40, 5)))
+        return pinged_ms(page)
 
 
 def settle_ms(page, presses: int, interval_ms: int, key: str) -> tuple[float, float]:
@@ -109,7 +113,7 @@ def settle_ms(page, presses: int, interval_ms: int, key: str) -> tuple[float, fl
     for _ in range(presses):
         page.keyboard.press(key)
         page.wait_for_timeout(interval_ms)
-    time.sleep(2.5)
+    time.sleep(sized(2.5, 1.0))  # the view sharpens 0.25 s after the last batch
     if page.evaluate("() => document.querySelector('.cylplan-viewer').dataset.resolution") != "full":
         raise RuntimeError("the view stayed at the half resolution it draws a drag with")
     marks = page.evaluate("() => window.__marks")
@@ -136,19 +140,22 @@ def main() -> dict:
     if require:
         print(f"  skipped: {require}")
         return {}
-    out = {}
-    without, with_extension = round_trip_ms((WITHOUT_EXTENSION,)), round_trip_ms(())
-    print(f"  kernel round trip from the page, median, server without cylplan.lab_server [baseline] {without:7.1f} ms")
-    print(f"  kernel round trip from the page, median, with it (messages sent at once)       {with_extension:7.1f} ms  "
-          f"{with_extension / without:6.2f}x baseline")
-    out |= {"round_trip_without_extension_ms": without, "round_trip_ms": with_extension}
+    out = {"round_trip_without_extension_ms": round_trip_without_extension_ms()}
     presses = sized(25, 5)
     for name, scene in list(SCENES.items())[:sized(len(SCENES), 1)]:
         root = pathlib.Path(tempfile.mkdtemp())
-        notebook(root, "editor.ipynb", ["import cylplan\nfrom cylplan.widgets import SceneEditor", f"SceneEditor({scene})"])
+        notebook(root, "editor.ipynb", ["import cylplan\nfrom cylplan.widgets import SceneEditor", f"SceneEditor({scene})",
+                                        PING])
         with jupyter_lab(root) as (url, token), browser(1200, 1000) as page:
             open_and_run(page, url, token, "editor.ipynb")
             wait_until_run_and_shown(page)
+            if "round_trip_ms" not in out:  # the same Lab as the editor's, with cylplan.lab_server
+                out["round_trip_ms"] = pinged_ms(page)
+                without, with_extension = out["round_trip_without_extension_ms"], out["round_trip_ms"]
+                print(f"  kernel round trip from the page, median, server without cylplan.lab_server [baseline] "
+                      f"{without:7.1f} ms")
+                print(f"  kernel round trip from the page, median, with it (messages sent at once)       "
+                      f"{with_extension:7.1f} ms  {with_extension / without:6.2f}x baseline")
             page.locator(".cylplan-viewer").first.scroll_into_view_if_needed()
             single = min(drawn for _, drawn in drags(page, 1))
             dragged = drags(page, presses)
