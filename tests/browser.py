@@ -7,6 +7,7 @@ import io
 import json
 import os
 import pathlib
+import random
 import shutil
 import socket
 import subprocess
@@ -94,7 +95,32 @@ def changed_fraction(a: np.ndarray, b: np.ndarray) -> float:
     return float((np.abs(a - b).sum(axis=-1) > 40).mean())
 
 
+def ephemeral_ports() -> tuple[int, int]:
+    """The range the kernel hands out for bind(0) and outgoing connections."""
+    try:
+        low, high = map(int, pathlib.Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split())
+        return low, high
+    except (OSError, ValueError):
+        return 32768, 60999
+
+
 def free_port() -> int:
+    """A free port on 127.0.0.1 for a server a test starts, below the ephemeral range.
+
+    A port bind(0) gave is free only until another process's bind(0) or connection is given it: under load a
+    Hub once started on the port a fake controller in another test had just been handed. Ports below the
+    range are never handed out that way; one is picked at random and checked free.
+    """
+    low, _ = ephemeral_ports()
+    pick = random.SystemRandom()
+    for _ in range(500):
+        port = pick.randrange(10000, max(low, 10001))
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            return port
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
