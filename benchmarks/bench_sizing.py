@@ -29,7 +29,6 @@ import pathlib
 import platform
 import queue
 import shutil
-import socket
 import statistics
 import subprocess
 import sys
@@ -42,7 +41,7 @@ import psutil
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tests.browser import end_process  # noqa: E402
+from tests.browser import end_process, free_port  # noqa: E402
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("0[0-9]-*.ipynb"))  # the series 00-09
 MIB = 1024 * 1024
 LATENCY_BUDGET = 0.25  # seconds: a p95 replan above this no longer feels like dragging
@@ -153,12 +152,6 @@ def series(workdir: pathlib.Path) -> dict:
           f"PSS {one_pss:.0f} MiB (peak RSS {peak:.0f}), cpu {one_cpu:.1f} s", flush=True)
     return {"notebooks": rows, "ten_kernels_pss_mib": all_pss, "one_kernel_rss_mib": one_rss,
             "one_kernel_pss_mib": one_pss, "one_kernel_peak_rss_mib": peak, "one_kernel_cpu_s": one_cpu}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def server_memory(workdir: pathlib.Path) -> dict:

@@ -10,9 +10,9 @@ every round trip, most of a drag's delay (README, "Where a drag's time goes").
 
 This server extension sends kernel websockets' frames at once (TCP_NODELAY).
 It is enabled by ``jupyter-config/jupyter_server_config.d/cylplan.json``,
-which ``pip install`` puts in the environment's ``etc/jupyter``, so every
-server started from it (``make lab``, Binder, a Hub's single-user servers)
-loads it. It wraps whatever kernel-websocket class the server is configured
+which ``make``, Binder's ``postBuild`` and the Hub image copy into the
+environment's ``etc/jupyter`` (an editable ``pip install`` installs no data
+files), so every server started from it loads it. It wraps whatever kernel-websocket class the server is configured
 with (a gateway's too) and changes nothing else.
 """
 

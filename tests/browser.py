@@ -95,13 +95,12 @@ def changed_fraction(a: np.ndarray, b: np.ndarray) -> float:
     return float((np.abs(a - b).sum(axis=-1) > 40).mean())
 
 
-def ephemeral_ports() -> tuple[int, int]:
-    """The range the kernel hands out for bind(0) and outgoing connections."""
+def lowest_ephemeral_port() -> int:
+    """Where the range the kernel hands out for bind(0) and outgoing connections begins."""
     try:
-        low, high = map(int, pathlib.Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split())
-        return low, high
-    except (OSError, ValueError):
-        return 32768, 60999
+        return int(pathlib.Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 32768
 
 
 def free_port() -> int:
@@ -111,10 +110,10 @@ def free_port() -> int:
     Hub once started on the port a fake controller in another test had just been handed. Ports below the
     range are never handed out that way; one is picked at random and checked free.
     """
-    low, _ = ephemeral_ports()
+    low = max(lowest_ephemeral_port(), 10001)
     pick = random.SystemRandom()
     for _ in range(500):
-        port = pick.randrange(10000, max(low, 10001))
+        port = pick.randrange(10000, low)
         with socket.socket() as s:
             try:
                 s.bind(("127.0.0.1", port))

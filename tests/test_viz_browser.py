@@ -69,6 +69,10 @@ VIEWER_NOTEBOOK = [
 ]
 
 
+EDITOR_NOTEBOOK = ["import cylplan\nfrom cylplan.widgets import SceneEditor\n"
+                   "SceneEditor(cylplan.Scene.example('paper-six-obstacles'))"]
+
+
 def frames_drawn(page) -> int:
     return int(page.locator(".cylplan-viewer").first.get_attribute("data-frames-drawn") or 0)
 
@@ -99,16 +103,13 @@ def _canvas_shot(page):
 def server(tmp_path_factory):
     """One Jupyter server for both front ends (JupyterLab at /lab, Notebook 7 at /notebooks), a notebook each."""
     root = tmp_path_factory.mktemp("viewer")
-    for ui in ("lab", "notebook"):
+    notebooks = {"viewer-lab.ipynb": VIEWER_NOTEBOOK, "viewer-notebook.ipynb": VIEWER_NOTEBOOK,
+                 "editor.ipynb": EDITOR_NOTEBOOK}
+    for name, cells in notebooks.items():
         nb = nbformat.v4.new_notebook()
         nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-        nb.cells = [nbformat.v4.new_code_cell(src) for src in VIEWER_NOTEBOOK]
-        nbformat.write(nb, root / f"viewer-{ui}.ipynb")
-    editor = nbformat.v4.new_notebook()
-    editor.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    editor.cells = [nbformat.v4.new_code_cell("import cylplan\nfrom cylplan.widgets import SceneEditor\n"
-                                              "SceneEditor(cylplan.Scene.example('paper-six-obstacles'))")]
-    nbformat.write(editor, root / "editor.ipynb")
+        nb.cells = [nbformat.v4.new_code_cell(src) for src in cells]
+        nbformat.write(nb, root / name)
     with jupyter_lab(root) as (url, token):
         yield url, token
 

@@ -181,11 +181,9 @@ async function render({ model, el }) {
   let alive = true;
   let frameAsked = false;
   let applied = 0, drawnFor = 0; // batches of commands applied, and the count the last frame drawn showed
-  const afterThisTask = (callback) => {
-    const channel = new MessageChannel();
-    channel.port1.onmessage = callback;
-    channel.port2.postMessage(null);
-  };
+  // A message posted in a frame's task is handled after it, once the frame's commit is done.
+  const afterCommit = new MessageChannel();
+  afterCommit.port1.onmessage = (event) => { frame.dataset.commandsDrawn = String(event.data); };
   const drawFrame = () => {
     frameAsked = false;
     if (!alive) return;
@@ -195,10 +193,8 @@ async function render({ model, el }) {
     MeshCat.THREE.disposeWaitingMaterials();
     placeLabels();
     if (drawnFor !== applied) {
-      // The frame's pixels reach the page in the commit that follows this task: mark them drawn after it.
-      const shown = applied;
-      drawnFor = shown;
-      afterThisTask(() => { frame.dataset.commandsDrawn = String(shown); });
+      drawnFor = applied;
+      afterCommit.port2.postMessage(applied); // the batches this frame shows are marked drawn after its commit
     }
   };
   const askFrame = () => {
@@ -385,6 +381,7 @@ async function render({ model, el }) {
     observer.disconnect();
     sliders.disconnect();
     MeshCat.THREE.disposeWaitingMaterials();
+    afterCommit.port1.close();
     viewer.renderer.dispose();
     viewer.renderer.forceContextLoss();
   };
