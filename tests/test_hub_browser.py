@@ -240,6 +240,15 @@ def assignments_panel(page):
     page.wait_for_selector("text=Released assignments", timeout=SLOW_MS)
 
 
+def fetched(home: pathlib.Path) -> bool:
+    """The fetched notebook is all there: the file appears before the fetch has finished writing it."""
+    try:
+        nbformat.read(home / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", as_version=4)
+    except (OSError, ValueError):  # not there yet, or cut short (nbformat.reader.NotJSONError)
+        return False
+    return True
+
+
 def answer_on_disk(home: pathlib.Path, answers: dict[str, str]) -> None:
     """What the student types into the fetched notebook's solution cells (written to the file they fetched)."""
     path = home / ASSIGNMENT / f"{ASSIGNMENT}.ipynb"
@@ -270,7 +279,7 @@ def course_round_trip(hub, pages: dict, course: pathlib.Path) -> None:
     for user, page in pages.items():  # each in the Lab they have open
         assignments_panel(page)
         page.locator("button", has_text="Fetch").first.click()
-        wait_for(lambda: (hub.home(user) / ASSIGNMENT / f"{ASSIGNMENT}.ipynb").exists(), SLOW_MS / 1000, f"{user}'s fetch")
+        wait_for(lambda: fetched(hub.home(user)), SLOW_MS / 1000, f"{user}'s fetch")
         answer_on_disk(hub.home(user), answers[user])
         page.locator("button", has_text="Submit").first.click()
         page.wait_for_selector("button:has-text('Fetch Feedback')", timeout=SLOW_MS)

@@ -35,7 +35,7 @@ def solutions() -> dict:
     """Each exercise's solution function, from the instructor's source notebooks."""
     found = {}
     for path in sorted((ROOT / "lessons" / "source").glob("*/*.ipynb")):
-        namespace = {}
+        namespace = {"__name__": "__main__"}  # as in the student's kernel: else cloudpickle searches every module
         for cell in json.loads(path.read_text())["cells"]:
             meta = cell["metadata"].get("nbgrader", {})
             if cell["cell_type"] == "code" and (meta.get("solution") or meta.get("locked")) and not meta.get("grade"):
