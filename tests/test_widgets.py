@@ -412,25 +412,46 @@ def test_a_replan_where_no_path_exists_says_so_and_shows_the_fields_path():
 
 def test_a_replan_that_takes_a_while_says_searching_and_a_quick_one_does_not():
     scene = cylplan.Scene.example("paper-six-obstacles")
-    editor = W.SceneEditor(scene, background=True)
+    editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=600.0), background=True)
     assert editor.settle(30) and "searching" not in editor.readout.value
-    release, seen = threading.Event(), []
-    real_plan = editor._plan
-
-    def plan_after_a_while(s):
-        release.wait(10)
-        return real_plan(s)
-
-    editor._plan = plan_after_a_while
+    quick, seen = editor.params, []
+    # Steps of 0.05 mm and no stall: a replan that steps for a long while, until the next move cancels it.
+    editor.params = quick.replace(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000)
     editor.goal["y"].value = editor.goal["y"].value + 5.0
-    for _ in range(200):
+    for _ in range(1000):
         if "searching…" in editor.readout.value:
             seen.append(editor.readout.value)
             break
         threading.Event().wait(0.01)
-    release.set()
-    assert editor.settle(30) and seen and "<table" in seen[0]  # the last result stays below, marked stale
+    editor.params = quick
+    editor.goal["y"].value = editor.goal["y"].value - 5.0
+    assert editor.settle(60) and seen and "<table" in seen[0]  # the last result stays below, marked stale
     assert "searching" not in editor.readout.value and "reached" in editor.readout.value
+    assert editor.cancelled == 1
+
+
+def test_a_drags_replans_share_one_worker_thread_which_ends_when_left_alone(monkeypatch):
+    from cylplan.widgets import explorers
+    monkeypatch.setattr(explorers, "WORKER_LINGERS", 0.5)
+    editor = W.SceneEditor(cylplan.Scene.example("paper-six-obstacles"), background=True)
+    threads = []
+    real_plan = editor._plan
+
+    def plan_noting_the_thread(s):
+        threads.append(threading.current_thread())
+        return real_plan(s)
+
+    editor._plan = plan_noting_the_thread
+    y = editor.goal["y"].value
+    for step in range(1, 6):
+        editor.goal["y"].value = y - 5.0 * step
+        threading.Event().wait(0.02)
+    assert editor.settle(30) and editor.scene.goal[1] == pytest.approx(y - 25.0)
+    assert len(threads) >= 2 and len(set(threads)) == 1 and threads[0] is not threading.main_thread()
+    threads[0].join(10)
+    assert not threads[0].is_alive() and editor._worker is None
+    editor.goal["y"].value = y  # a new worker for the next drag
+    assert editor.settle(30) and editor.scene.goal[1] == pytest.approx(y) and threads[-1] is not threads[0]
 
 
 def test_a_new_drag_cancels_the_stale_replan_and_the_last_position_wins():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import threading
+import time
 
 import ipywidgets as widgets
 import numpy as np
@@ -280,6 +281,30 @@ FOLLOW_AFTER_UNITS = 0.8
 EDITOR_TIME_BUDGET = 0.2
 #: s a replan runs before the readout says "searching…".
 SEARCHING_AFTER = 0.05
+#: s a SceneEditor's worker thread waits for the next replan before it ends (the next request starts another):
+#: a drag's replans share one thread, and an editor left alone holds none.
+WORKER_LINGERS = 10.0
+
+
+class _Replanning:
+    """The ``cancel`` a replan gives the planner, which asks it often (``is_set``) while it searches.
+
+    Once the replan has run ``SEARCHING_AFTER`` it also says "searching…",
+    once. Said from the replan's own thread, that message needs no timer
+    thread of its own (starting one for each replan of a drag cost the kernel
+    more than some plans), and it is always written before the result.
+    """
+
+    def __init__(self, cancel: threading.Event, say_searching):
+        self.cancel = cancel
+        self.say_searching = say_searching
+        self.say_at = time.monotonic() + SEARCHING_AFTER
+
+    def is_set(self) -> bool:
+        if self.say_searching is not None and time.monotonic() >= self.say_at:
+            say, self.say_searching = self.say_searching, None
+            say()
+        return self.cancel.is_set()
 
 
 class SceneEditor(widgets.VBox):
@@ -289,7 +314,8 @@ class SceneEditor(widgets.VBox):
     user does. While a replan runs, further slider moves only record the
     latest scene; the worker plans that one next, so a fast drag never queues
     stale plans and the last position always wins. In a kernel the replans run
-    on a worker thread (``background=True``); ``settle()`` waits for them.
+    on a worker thread (``background=True``), one for a whole drag, which ends
+    once no replan has come for ``WORKER_LINGERS``; ``settle()`` waits for them.
 
     A newer request cancels the replan running (``plan``'s ``cancel``), so
     the editor never works on a position the user has left. By default each
@@ -326,6 +352,8 @@ class SceneEditor(widgets.VBox):
         self._pending = None
         self._busy = False
         self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)  # a request for the worker waiting
+        self._worker: threading.Thread | None = None
         self._cancel = threading.Event()  # set by a newer request: the replan running is stale
         self.cancelled = 0
         self._idle = threading.Event()
@@ -362,35 +390,52 @@ class SceneEditor(widgets.VBox):
         with self._lock:
             self._pending = self._inputs()
             if self._busy:
-                self._cancel.set()
+                self._cancel.set()  # the replan running, if any, is stale
+                self._wake.notify()
                 return
             self._busy = True
             self._idle.clear()
-        if self.background:
-            threading.Thread(target=self._drain, daemon=True).start()
-        else:
-            self._drain()
+            if self.background:
+                if self._worker is None:
+                    self._worker = threading.Thread(target=self._work, daemon=True, name="SceneEditor replans")
+                    self._worker.start()
+                self._wake.notify()
+                return
+        while self._next_job(wait=False):
+            pass
 
-    def _drain(self) -> None:
-        while True:
-            with self._lock:
-                job, self._pending = self._pending, None
-                self._cancel.clear()
-                if job is None:
-                    self._busy = False
-                    self._idle.set()
-                    return
-            try:
-                self._replan(job)
-            except Exception as error:  # noqa: BLE001 — the worker must never die and leave the editor busy
-                self.readout.value = f"<b>replan failed:</b> {html.escape(f'{type(error).__name__}: {error}')}"
+    def _work(self) -> None:
+        """The worker thread: replans as requests come, and ends after ``WORKER_LINGERS`` without one."""
+        while self._next_job(wait=True):
+            pass
+
+    def _next_job(self, wait: bool) -> bool:
+        """Plan the latest request waiting, if any; False once there is none (and the worker, if waiting, ends)."""
+        with self._lock:
+            if wait and self._pending is None:
+                self._wake.wait(WORKER_LINGERS)
+            job, self._pending = self._pending, None
+            self._cancel.clear()
+            if job is None:
+                if wait:
+                    self._worker = None
+                return False
+        try:
+            self._replan(job)
+        except Exception as error:  # noqa: BLE001 — the worker must never die and leave the editor busy
+            self.readout.value = f"<b>replan failed:</b> {html.escape(f'{type(error).__name__}: {error}')}"
+        with self._lock:
+            if self._pending is None:
+                self._busy = False
+                self._idle.set()
+        return True
 
     def settle(self, timeout: float = 30.0) -> bool:
         """Wait until no replan is running or waiting; True if so."""
         return self._idle.wait(timeout)
 
     def _plan(self, scene):
-        return plan(scene, params=self.params, seed=self.seed, cancel=self._cancel)
+        return plan(scene, params=self.params, seed=self.seed, cancel=_Replanning(self._cancel, self._say_searching))
 
     def _say_searching(self) -> None:
         shown = self.readout.value
@@ -403,15 +448,8 @@ class SceneEditor(widgets.VBox):
         except CylplanError as error:
             self.readout.value = f"<b>not a valid scene:</b> {html.escape(describe(error))}"
             return
-        # "searching…" only for a replan that takes a while: a quick one would just flicker, and cost a message.
-        searching = threading.Timer(SEARCHING_AFTER, self._say_searching)
-        searching.daemon = True
-        searching.start()
-        try:
-            result = self._plan(scene)
-        finally:
-            searching.cancel()
-            searching.join()  # a "searching…" already on its way is written before the result, never after
+        # "searching…" only for a replan that takes a while (_Replanning): a quick one would just flicker.
+        result = self._plan(scene)
         if result.status is Status.CANCELLED:  # a newer position is waiting: it is planned next
             self.cancelled += 1
             return
