@@ -18,7 +18,7 @@ COMPILED_SOURCES := $(addprefix cylplan/,$(addsuffix .py,_kinematics arm collisi
 # reopened the next day shows its explorers; no news toast over the page. The Hub image and Binder's
 # postBuild install the same file.
 LAB_SETTINGS := $(VENV)/share/jupyter/lab/settings
-# Every Jupyter server started from the environment loads cylplan.lab_server, which sends kernel messages
+# Every Jupyter server started from the environment loads cylplan_lab_server, which sends kernel messages
 # at once (no Nagle delay: 40 ms a round trip, most of a drag's delay). The Hub image and postBuild too.
 SERVER_CONFIG := $(VENV)/etc/jupyter/jupyter_server_config.d
 

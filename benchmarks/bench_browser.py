@@ -4,7 +4,7 @@ Two sections.
 
 The kernel round trip from the page: a widget message to the kernel and its
 reply, as every explorer's move makes. Baseline: the same Lab with cylplan's
-server extension turned off (``cylplan.lab_server``: without it the server's
+server extension turned off (``cylplan_lab_server``: without it the server's
 websocket waits for Nagle's algorithm, 40 ms behind the browser's delayed
 acknowledgement).
 
@@ -42,7 +42,7 @@ SCENES = {"paper-six-obstacles": "cylplan.Scene.example('paper-six-obstacles')",
           "four posts round the base (no way)": "cylplan.Scene.example('paper-six-obstacles').replace(obstacles=["
           "cylplan.Cylinder(x, y, 25, 900) for x, y in [(150, 0), (0, 150), (-150, 0), (0, -150)]])"}
 
-WITHOUT_EXTENSION = "--ServerApp.jpserver_extensions=cylplan.lab_server=False"
+WITHOUT_EXTENSION = "--ServerApp.jpserver_extensions=cylplan_lab_server=False"
 
 PING = '''import anywidget
 
@@ -149,10 +149,10 @@ def main() -> dict:
         with jupyter_lab(root) as (url, token), browser(1200, 1000) as page:
             open_and_run(page, url, token, "editor.ipynb")
             wait_until_run_and_shown(page)
-            if "round_trip_ms" not in out:  # the same Lab as the editor's, with cylplan.lab_server
+            if "round_trip_ms" not in out:  # the same Lab as the editor's, with cylplan_lab_server
                 out["round_trip_ms"] = pinged_ms(page)
                 without, with_extension = out["round_trip_without_extension_ms"], out["round_trip_ms"]
-                print(f"  kernel round trip from the page, median, server without cylplan.lab_server [baseline] "
+                print(f"  kernel round trip from the page, median, server without cylplan_lab_server [baseline] "
                       f"{without:7.1f} ms")
                 print(f"  kernel round trip from the page, median, with it (messages sent at once)       "
                       f"{with_extension:7.1f} ms  {with_extension / without:6.2f}x baseline")

@@ -51,7 +51,7 @@ DATA = ROOT / "tests" / "data"
 
 # The three instructor panels `make` disables for students (Makefile, the $(STAMP) rule).
 NBGRADER_PANELS = {"create-assignment", "formgrader", "course-list"}
-SERVER_CONFIG = "jupyter-config/jupyter_server_config.d/cylplan.json"  # enables cylplan.lab_server
+SERVER_CONFIG = "jupyter-config/jupyter_server_config.d/cylplan.json"  # enables cylplan_lab_server
 # What the build context must never hold: environments, build products, caches, the class's private files.
 KEPT_OUT = [
     ".venv/bin/python", ".bench-extra/ompl/__init__.py", ".hub-node/node_modules/x.js", "classroom/notebooks",
@@ -481,9 +481,9 @@ def test_the_dockerfile_installs_what_the_notebooks_need():
     assert set(re.search(r"for plugin in ([^;]*); do", makefile).group(1).split()) == NBGRADER_PANELS, \
         "make disables other nbgrader panels than this test knows"
     assert 'cp overrides.json "$settings/overrides.json"' in commands
-    assert f'cp {SERVER_CONFIG} "$config/cylplan.json"' in commands, "the image does not enable cylplan.lab_server"
+    assert f'cp {SERVER_CONFIG} "$config/cylplan.json"' in commands, "the image does not enable cylplan_lab_server"
     assert "config=\"$(python -c 'import sys; print(sys.prefix)')/etc/jupyter/jupyter_server_config.d\"" in commands
-    assert f"cp {SERVER_CONFIG} $(SERVER_CONFIG)/cylplan.json" in makefile, "make does not enable cylplan.lab_server"
+    assert f"cp {SERVER_CONFIG} $(SERVER_CONFIG)/cylplan.json" in makefile, "make does not enable cylplan_lab_server"
     assert "settings=\"$(python -c 'import sys; print(sys.prefix)')/share/jupyter/lab/settings\"" in commands
     defaults = yaml.safe_load((chart_data(chart_version()) / "values.yaml").read_text())["singleuser"]
     assert f"useradd --create-home --uid {defaults['uid']} jovyan" in commands, "the chart runs user pods as uid 1000"
@@ -501,7 +501,7 @@ def test_everything_the_dockerfile_copies_is_in_the_build_context():
             assert not ignore.excludes(source), f"the Dockerfile copies {source}, which .dockerignore keeps out"
     copied = {source for *sources, _ in copies for source in sources}
     needed = {"requirements.txt", "overrides.json", "jupyter-config", "pyproject.toml", "setup.py",
-              PYPROJECT["project"]["readme"], "cylplan"}
+              PYPROJECT["project"]["readme"], "cylplan", "cylplan_lab_server.py"}
     assert needed <= copied, f"the image build needs {needed - copied} too"
 
 
@@ -513,7 +513,7 @@ def test_dockerignore_keeps_heavy_and_private_paths_out():
     for path in tracked:
         if path.startswith(("cylplan/", "jupyter-config/")) or path in {"requirements.txt", "overrides.json",
                                                                          "pyproject.toml", "setup.py", "README.md",
-                                                                         "LICENSE"}:
+                                                                         "LICENSE", "cylplan_lab_server.py"}:
             assert not ignore.excludes(path), f".dockerignore keeps out {path}, which the image build needs"
     context = build_context()
     heavy = [p for p in context if p.split("/")[0] in {".venv", ".git", ".bench-extra", ".hub-node", "build", "lessons"}
@@ -629,14 +629,14 @@ def test_the_dockerfiles_install_lines_run_in_a_clean_venv(tmp_path):
 
 
 def assert_server_extension_enabled(venv: pathlib.Path) -> None:
-    """The environment's Jupyter servers load cylplan.lab_server: its config is where jupyter_server reads it."""
+    """The environment's Jupyter servers load cylplan_lab_server: its config is where jupyter_server reads it."""
     from jupyter_core.paths import ENV_CONFIG_PATH
 
     folder = pathlib.Path(ENV_CONFIG_PATH[0]).relative_to(sys.prefix) / "jupyter_server_config.d"
     installed = venv / folder / "cylplan.json"
     assert installed.is_file(), f"cylplan.json is not where jupyter_server reads it, sys.prefix/{folder}"
     assert installed.read_text() == (ROOT / SERVER_CONFIG).read_text()
-    assert json.loads(installed.read_text())["ServerApp"]["jpserver_extensions"] == {"cylplan.lab_server": True}
+    assert json.loads(installed.read_text())["ServerApp"]["jpserver_extensions"] == {"cylplan_lab_server": True}
 
 
 def git(*args, cwd, env):

@@ -1,4 +1,4 @@
-"""cylplan.lab_server: the Jupyter server sends a kernel's messages at once, so a drag's round trip is not held
+"""cylplan_lab_server: the Jupyter server sends a kernel's messages at once, so a drag's round trip is not held
 up by Nagle's algorithm (40 ms each on Linux, behind the browser's delayed acknowledgement).
 
 A real ``jupyter lab`` from this environment (which loads the extension from ``etc/jupyter``, as ``make lab``'s
@@ -22,7 +22,7 @@ from .sockets import server_connections, sends_at_once
 pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the server's socket via /proc")]
 
-WITHOUT_EXTENSION = "--ServerApp.jpserver_extensions=cylplan.lab_server=False"
+WITHOUT_EXTENSION = "--ServerApp.jpserver_extensions=cylplan_lab_server=False"
 
 
 def kernel_socket_sends_at_once(tmp_path, options: tuple[str, ...] = ()) -> tuple[bool, bool]:
@@ -64,10 +64,21 @@ def kernel_socket_sends_at_once(tmp_path, options: tuple[str, ...] = ()) -> tupl
 
 def test_the_labs_kernel_websocket_sends_at_once_and_nothing_else_changes(tmp_path):
     websocket, plain = kernel_socket_sends_at_once(tmp_path)
-    assert websocket, "the server's kernel websocket waits for Nagle's algorithm (is cylplan.lab_server loaded?)"
-    assert not plain, "cylplan.lab_server changed a plain HTTP connection too"
+    assert websocket, "the server's kernel websocket waits for Nagle's algorithm (is cylplan_lab_server loaded?)"
+    assert not plain, "cylplan_lab_server changed a plain HTTP connection too"
 
 
 def test_without_the_extension_the_kernel_websocket_waits_for_nagle(tmp_path):
     websocket, _ = kernel_socket_sends_at_once(tmp_path, (WITHOUT_EXTENSION,))
-    assert not websocket, "the check cannot tell: a kernel websocket sends at once even without cylplan.lab_server"
+    assert not websocket, "the check cannot tell: a kernel websocket sends at once even without cylplan_lab_server"
+
+
+def test_a_server_loading_the_extension_does_not_import_the_library():
+    """A module beside the package: every student's server loads it, and the library (numpy, the planner) would
+    cost each 12 MB and a slower start."""
+    import subprocess
+
+    loaded = subprocess.run([sys.executable, "-c", "import sys, cylplan_lab_server; "
+                             "print(' '.join(m for m in sys.modules if m.split('.')[0] in ('cylplan', 'numpy')))"],
+                            capture_output=True, text=True, timeout=60, check=True).stdout.split()
+    assert loaded == [], loaded

@@ -129,10 +129,10 @@ def test_make_lab_opens_the_welcome_notebook_at_the_url_it_prints_and_it_runs(la
     time.sleep(1.0)
     keep_screenshot(page, "make-lab-welcome")
     assert errors_in_page(page) == []
-    # The page's kernel websocket sends at once (cylplan.lab_server, which make enables): no Nagle delay.
+    # The page's kernel websocket sends at once (cylplan_lab_server, which make enables): no Nagle delay.
     pid, connections = server_connections(served.port)
     assert any(sends_at_once(pid, fd) for fd in connections.values()), \
-        "no connection of make lab's server sends at once: cylplan.lab_server is not loaded"
+        "no connection of make lab's server sends at once: cylplan_lab_server is not loaded"
     check_page(page, "00-welcome")
 
 

@@ -12,15 +12,18 @@ This server extension sends kernel websockets' frames at once (TCP_NODELAY).
 It is enabled by ``jupyter-config/jupyter_server_config.d/cylplan.json``,
 which ``make``, Binder's ``postBuild`` and the Hub image copy into the
 environment's ``etc/jupyter`` (an editable ``pip install`` installs no data
-files), so every server started from it loads it. It wraps whatever kernel-websocket class the server is configured
-with (a gateway's too) and changes nothing else.
+files), so every server started from it loads it. It wraps whatever
+kernel-websocket class the server is configured with (a gateway's too) and
+changes nothing else. It is a module beside the ``cylplan`` package, not in
+it: importing ``cylplan.anything`` imports the library first (numpy, the
+planner), 12 MB more in every student's server and a slower start.
 """
 
 from __future__ import annotations
 
 
 def _jupyter_server_extension_points() -> list[dict]:
-    return [{"module": "cylplan.lab_server"}]
+    return [{"module": "cylplan_lab_server"}]
 
 
 def _load_jupyter_server_extension(serverapp) -> None:
