@@ -15,7 +15,7 @@ from meshcat.commands import Delete, SetTransform
 from meshcat.path import Path
 
 import cylplan
-from cylplan.viz import figures
+from cylplan.viz import display, figures
 from cylplan.viz import camera
 from cylplan.viz import meshcat_scene as ms
 from cylplan.viz.html import plan_html
@@ -163,7 +163,7 @@ def test_pyplot_free_figures_and_axes_have_a_picture_in_ipython(six, tmp_path):
     from IPython.core.interactiveshell import InteractiveShell
 
     shell = InteractiveShell.instance()
-    assert figures.register_display(shell)
+    assert display.register_display(shell)
     scene, result = six
     fig = figures.workspace_figure(scene.arm, samples=500)
     data, _ = shell.display_formatter.format(fig)
@@ -174,6 +174,22 @@ def test_pyplot_free_figures_and_axes_have_a_picture_in_ipython(six, tmp_path):
         assert figures.save(fig, tmp_path / f"fig2.{suffix}").stat().st_size > 1000
     with pytest.raises(cylplan.ParameterError, match="must end in .svg, .png or .pdf"):
         figures.save(fig, tmp_path / "fig2.jpeg")
+
+
+def test_importing_the_explorers_in_ipython_imports_no_matplotlib_until_a_figure_is_shown():
+    """Registered by name (cylplan.viz.display): a notebook that draws no figure does not pay for matplotlib."""
+    code = ("import sys\n"
+            "from IPython.core.interactiveshell import InteractiveShell\n"
+            "shell = InteractiveShell.instance()\n"
+            "import cylplan.widgets\n"
+            "print('matplotlib' in sys.modules)\n"
+            "from cylplan.viz.figures import top_view\n"
+            "import cylplan\n"
+            "data, _ = shell.display_formatter.format(top_view(cylplan.Scene.example('paper-six-obstacles')))\n"
+            "print(data['image/png'][:4] == b'\\x89PNG', 'alt=' in data['text/html'])\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["False", "True", "True"], done.stdout + done.stderr[-2000:]
 
 
 def test_tube_mesh_follows_the_path_at_its_radius():

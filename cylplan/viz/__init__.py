@@ -1,5 +1,8 @@
-"""Seeing it: meshcat scenes and matplotlib figures. Nothing below cylplan.viz imports it."""
+"""Seeing it: meshcat scenes and matplotlib figures. Nothing below cylplan.viz imports it.
 
-from . import figures
+Importing it does not import matplotlib (``display``): only a notebook that makes a figure pays for it.
+"""
 
-figures.register_display()
+from . import display
+
+display.register_display()

@@ -2,10 +2,11 @@
 
 Library code never picks a backend: figures are made as ``matplotlib.figure.Figure``
 objects (no pyplot). Such a figure has no picture of its own in a notebook
-unless the inline backend happens to be active, so ``register_display`` (run
-when ``cylplan.viz`` is imported inside IPython) gives ``Figure`` and ``Axes``
-of pyplot-free figures a PNG and an SVG representation: they show wherever the
-notebook is opened (JupyterLab, Notebook 7, nbconvert HTML). For handouts,
+unless the inline backend happens to be active, so ``display.register_display``
+(run when ``cylplan.viz`` is imported inside IPython) gives ``Figure`` and
+``Axes`` of pyplot-free figures a PNG (``png_of``) and an HTML image with their
+text alternative (``html_of``): they show wherever the notebook is opened
+(JupyterLab, Notebook 7, nbconvert HTML). For handouts,
 ``save(fig, "fig2.svg")`` (or ``.png``, ``.pdf``) writes any of them.
 Every function takes an ``ax`` to draw into, or makes its own figure.
 """
@@ -22,7 +23,8 @@ from .palette import mpl
 _drawn: dict = {}  #: id(figure) -> its last PNG, while the figure is unchanged (one drawing for PNG and HTML)
 
 
-def _png(fig) -> bytes | None:
+def png_of(fig) -> bytes | None:
+    """The figure as PNG (96 dpi), None for a pyplot figure (its backend shows it); one drawing while unchanged."""
     from io import BytesIO
 
     if getattr(fig.canvas, "manager", None) is not None:
@@ -91,35 +93,10 @@ def image_html(png: bytes, fig, style: str = "max-width:100%") -> str:
             f'alt="{html.escape(alt_text(fig), quote=True)}" style="{style}">')
 
 
-def _html(fig) -> str | None:
+def html_of(fig) -> str | None:
     """The figure as an image with its text alternative (JupyterLab shows HTML before PNG; PNG has no alt)."""
-    png = _png(fig)
+    png = png_of(fig)
     return None if png is None else image_html(png, fig)
-
-
-def register_display(shell=None) -> bool:
-    """Give pyplot-free figures (and their axes) a PNG representation in IPython; True if registered.
-
-    PNG is what every front end shows and nbconvert's HTML embeds; SVG is not
-    registered (JupyterLab would prefer it, and an SVG of Fig. 2's 20 000-point
-    scatter is megabytes): ``save`` writes SVG for handouts.
-    """
-    if shell is None:
-        try:
-            from IPython import get_ipython
-        except ImportError:
-            return False
-        shell = get_ipython()
-    if shell is None or not hasattr(shell, "display_formatter"):
-        return False
-    from matplotlib.axes import Axes
-
-    formatters = shell.display_formatter.formatters
-    formatters["image/png"].for_type(Figure, _png)
-    formatters["image/png"].for_type(Axes, lambda ax: _png(ax.figure))
-    formatters["text/html"].for_type(Figure, _html)
-    formatters["text/html"].for_type(Axes, lambda ax: _html(ax.figure))
-    return True
 
 
 def save(fig, path, dpi: int = 150):
