@@ -176,6 +176,7 @@ def test_pyplot_free_figures_and_axes_have_a_picture_in_ipython(six, tmp_path):
         figures.save(fig, tmp_path / "fig2.jpeg")
 
 
+@pytest.mark.integration  # a fresh interpreter: this one has imported matplotlib already
 def test_importing_the_explorers_in_ipython_imports_no_matplotlib_until_a_figure_is_shown():
     """Registered by name (cylplan.viz.display): a notebook that draws no figure does not pay for matplotlib."""
     code = ("import sys\n"
