@@ -265,14 +265,31 @@ def open_from_file_browser(page, name: str, timeout_ms: int = SLOW_MS) -> None:
     accept_kernel_dialog(page)
 
 
+#: The folder the file browser shows: its last breadcrumb ("" at the served root).
+SHOWN_FOLDER = """() => {
+  const crumbs = [...document.querySelectorAll('#filebrowser .jp-BreadCrumbs-item')]
+    .filter((e) => !e.matches('.jp-BreadCrumbs-home, .jp-BreadCrumbs-ellipsis')).map((e) => e.textContent.trim());
+  return crumbs.length ? crumbs[crumbs.length - 1] : '';
+}"""
+
+
 def open_folder(page, path: str, timeout_ms: int = SLOW_MS) -> None:
     """Show folder ``path`` (from the served root) in the Lab's file browser, as a student does: the home
-    breadcrumb, then a double-click on each folder on the way."""
+    breadcrumb, then a double-click on each folder on the way. Each step waits until the file browser shows
+    where it went (the breadcrumbs still name the folder left while it moves); a double-click a busy page
+    took for two clicks is made again."""
     page.locator("#filebrowser .jp-BreadCrumbs-home").first.click(timeout=timeout_ms)
-    crumbs = "(p) => document.querySelector('#filebrowser .jp-BreadCrumbs').textContent.includes(p)"
+    page.wait_for_function(f"() => ({SHOWN_FOLDER})() === ''", timeout=timeout_ms)
     for part in path.strip("/").split("/"):
-        page.locator(".jp-DirListing-itemText", has_text=part).first.dblclick(timeout=timeout_ms)
-        page.wait_for_function(crumbs, arg=part, timeout=timeout_ms)
+        deadline = time.monotonic() + timeout_ms / 1000
+        while True:
+            page.locator(".jp-DirListing-itemText", has_text=part).first.dblclick(timeout=timeout_ms)
+            try:
+                page.wait_for_function(f"(p) => ({SHOWN_FOLDER})() === p", arg=part, timeout=20_000)
+                break
+            except Exception:  # noqa: BLE001 - Playwright's TimeoutError: the double-click was lost
+                if time.monotonic() > deadline:
+                    raise
 
 
 def close_tabs(page) -> None:
