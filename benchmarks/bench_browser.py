@@ -103,6 +103,27 @@ def round_trip_without_extension_ms() -> float:
         return pinged_ms(page)
 
 
+SETTLED = """() => [document.querySelector('.cylplan-viewer').dataset.resolution, window.__marks.applied.length]"""
+
+
+def settled(page, quiet: float = 1.0, patience: float = 120.0) -> None:
+    """Wait until the view is sharp again and no batch of commands has arrived for ``quiet`` s.
+
+    The view sharpens 0.25 s after the last batch; on a busy machine the kernel may still send the replan of
+    the drag's last position after that, so a batch seen during the quiet time starts the wait again.
+    """
+    deadline = time.monotonic() + patience
+    before = None
+    while time.monotonic() < deadline:
+        time.sleep(quiet)
+        resolution, batches = page.evaluate(SETTLED)
+        if resolution == "full" and batches == before:
+            return
+        before = batches
+    raise RuntimeError(f"the view had not settled {patience:g} s after the drag: it was at {resolution} "
+                       f"resolution, {batches} batches of commands")
+
+
 def settle_ms(page, presses: int, interval_ms: int, key: str) -> tuple[float, float]:
     """Press ``key`` ``presses`` times on the goal-y slider; ms from the last press to the last batch of commands
     arriving, and to the end of the frame that drew it."""
@@ -113,9 +134,7 @@ def settle_ms(page, presses: int, interval_ms: int, key: str) -> tuple[float, fl
     for _ in range(presses):
         page.keyboard.press(key)
         page.wait_for_timeout(interval_ms)
-    time.sleep(sized(2.5, 1.0))  # the view sharpens 0.25 s after the last batch
-    if page.evaluate("() => document.querySelector('.cylplan-viewer').dataset.resolution") != "full":
-        raise RuntimeError("the view stayed at the half resolution it draws a drag with")
+    settled(page)
     marks = page.evaluate("() => window.__marks")
     last_key = marks["keys"][-1]
     applied = [t for t in marks["applied"] if t >= last_key]

@@ -256,9 +256,12 @@ def test_a_plan_resampled_for_the_rate_passes_the_check_and_keeps_its_path():
     with pytest.raises(cylplan.HardwareError, match="q2 would move"):  # the field's q2 lifts are single jumps
         check_stream(field.joints, ARM.limits, speed, 50.0)
     for result in (field, cylplan.plan(scene)):
+        assert result.status is cylplan.Status.REACHED, (result.status, result.message, result.cpu_seconds)
         q = resample(result.joints, speed, 50.0)
         assert check_stream(q, ARM.limits, speed, 50.0).shape == q.shape
-        assert cylplan.verify(cylplan.Plan(result.status, ARM.fk(q), q), scene).ok
+        points = ARM.fk(q)  # named: pytest cannot show a compiled method inside a failed assertion
+        report = cylplan.verify(cylplan.Plan(result.status, points, q), scene)
+        assert report.ok, report.summary()
 
 
 def test_connect_to_nothing_is_a_typed_error():
