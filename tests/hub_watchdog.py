@@ -25,13 +25,21 @@ GRACE = 25.0  # seconds the Hub has to stop its servers and its proxy
 
 
 def known_tree(known: dict[int, psutil.Process]) -> None:
-    """Add every live descendant of every known process to ``known``."""
-    for process in list(known.values()):
-        try:
-            for child in process.children(recursive=True):
-                known.setdefault(child.pid, child)
-        except psutil.Error:
-            pass
+    """Add every live descendant of every known process to ``known``.
+
+    One pass over the process table a call: ``Process.children`` reads the whole table for each
+    process asked, and asked for each of a Hub's fifteen or so, four times a second, that was a
+    sixth of a core for the length of a Hub test.
+    """
+    children: dict[int, list[psutil.Process]] = {}
+    for process in psutil.process_iter(["ppid"]):
+        children.setdefault(process.info["ppid"], []).append(process)
+    unvisited = list(known)
+    while unvisited:
+        for child in children.get(unvisited.pop(), ()):
+            if child.pid not in known:
+                known[child.pid] = child
+                unvisited.append(child.pid)
 
 
 def alive(known: dict[int, psutil.Process]) -> list[psutil.Process]:

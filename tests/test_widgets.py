@@ -411,12 +411,15 @@ def test_a_replan_where_no_path_exists_says_so_and_shows_the_fields_path():
 
 
 def test_a_replan_that_takes_a_while_says_searching_and_a_quick_one_does_not():
-    scene = cylplan.Scene.example("paper-six-obstacles")
+    scene = cylplan.Scene.example("trap-near-core")
     editor = W.SceneEditor(scene, params=cylplan.PlannerParams(time_budget=600.0), background=True)
     assert editor.settle(30) and "searching" not in editor.readout.value
     quick, seen = editor.params, []
-    # Steps of 0.05 mm and no stall: a replan that steps for a long while, until the next move cancels it.
-    editor.params = quick.replace(alpha_near=0.05, alpha_far=0.05, stall_window=100_000, max_steps=100_000)
+    # Caught in the trap's local minimum, with no escape and no stall detection, in steps of 0.05 mm: a replan
+    # that steps 100,000 times (over a second of CPU) unless the next move cancels it. (On the way to the goal
+    # of paper-six-obstacles the same steps took 0.1 s, and a busy machine's move came after it had ended.)
+    editor.params = quick.replace(escape=False, alpha_near=0.05, alpha_far=0.05, stall_window=100_000,
+                                  max_steps=100_000)
     editor.goal["y"].value = editor.goal["y"].value + 5.0
     for _ in range(1000):
         if "searching…" in editor.readout.value:
