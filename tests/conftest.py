@@ -8,6 +8,26 @@ settings.register_profile("cylplan", deadline=None, derandomize=True, max_exampl
 settings.load_profile("cylplan")
 
 
+def _show_compiled_methods_in_failed_asserts() -> None:
+    """pytest shows a bound method in a failed assert by its ``__name__``, which a method compiled by mypyc
+    (``Arm.fk``) lacks: the AttributeError then replaced the assertion's own message, and hid why a CI run
+    failed. Such a method is shown by its repr instead."""
+    from _pytest.assertion import rewrite
+
+    shown = rewrite._saferepr
+
+    def saferepr(obj: object) -> str:
+        try:
+            return shown(obj)
+        except AttributeError:
+            return repr(obj).replace("\n", "\\n")
+
+    rewrite._saferepr = saferepr
+
+
+_show_compiled_methods_in_failed_asserts()
+
+
 @pytest.fixture(scope="session")
 def arm():
     return cylplan.Arm()

@@ -81,3 +81,15 @@ def test_without_compiled_files_the_package_runs_as_plain_python(tmp_path):
     assert not report["compiled"] and report["planner"] == str(tmp_path / "cylplan" / "planner.py")
     assert report["kernel"].startswith("plain Python: not compiled")
     assert report["plans"][0]["message"] == "goal reached"
+
+
+def test_a_failed_assert_on_a_compiled_method_says_what_failed(tmp_path):
+    """pytest showed a bound method in a failed assert by its ``__name__``, which mypyc's methods lack: its
+    AttributeError replaced the assertion's message (tests/conftest.py shows them by their repr)."""
+    (tmp_path / "test_shown.py").write_text("import numpy as np\nimport cylplan\n\n\ndef test_fk():\n"
+                                            "    assert cylplan.Arm().fk(np.zeros(3)).sum() == 1\n")
+    done = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-p", "tests.conftest",
+                           str(tmp_path / "test_shown.py")], cwd=PACKAGE.parent, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 1, done.stdout[-2000:]
+    assert "AttributeError" not in done.stdout and "assert np.float64(340.0) == 1" in done.stdout, done.stdout[-2000:]
