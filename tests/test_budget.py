@@ -1,5 +1,6 @@
 """The planner's time budget: thread CPU time, read every few calls, and a cancel flag."""
 
+import gc
 import threading
 import time
 
@@ -41,3 +42,52 @@ def test_a_set_cancel_ends_the_budget_as_cancelled():
     cancel.set()
     assert any(budget.spent() for _ in range(CLOCK_STRIDE)) and budget.reason == "cancelled"
     assert budget.why("at step 9") == "cancelled by the caller at step 9"
+
+
+def collected_seconds() -> float:
+    """Thread CPU seconds of one generation-2 collection."""
+    began = time.thread_time()
+    gc.collect()
+    return time.thread_time() - began
+
+
+def kept_objects() -> list:
+    """A heap holding a million more lists, as a kernel that has kept much."""
+    return [[i] for i in range(1_000_000)]
+
+
+def test_a_full_collection_of_the_heap_uses_none_of_the_budget():
+    """Python collects its oldest objects in whichever thread's allocation set it off: in a kernel that has
+    kept many objects that takes longer than a plan, and it is not the plan's work."""
+    kept = kept_objects()
+    budget = Budget(0.02)
+    took = collected_seconds()
+    assert took > 0.02, f"one collection took {took:.3f} s: the heap is too small to show anything"
+    assert not any(budget.spent() for _ in range(2 * CLOCK_STRIDE)) and budget.used() < 0.02
+    busy(0.03)  # the thread's own work still counts
+    assert any(budget.spent() for _ in range(CLOCK_STRIDE)) and budget.reason == "time"
+    del kept
+
+
+def test_a_plan_during_which_the_heap_is_collected_keeps_its_whole_budget():
+    import cylplan
+
+    scene = cylplan.Scene.example("paper-six-obstacles")
+    params = cylplan.PlannerParams(time_budget=0.05)
+    kept = kept_objects()
+    assert collected_seconds() > 0.05, "one collection is too quick here to show anything"
+
+    class CollectsOnce:
+        """The plan's cancel flag, asked between steps: the first time, the heap is collected."""
+        took = 0.0
+
+        def is_set(self) -> bool:
+            if not self.took:
+                self.took = collected_seconds()
+            return False
+
+    cancel = CollectsOnce()
+    result = cylplan.plan(scene, params=params, cancel=cancel)
+    assert cancel.took > 0.05 and result.status is cylplan.Status.REACHED, (cancel.took, result.message)
+    assert result.cpu_seconds < 0.05
+    del kept
