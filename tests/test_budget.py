@@ -51,18 +51,23 @@ def collected_seconds() -> float:
     return time.thread_time() - began
 
 
-def kept_objects() -> list:
-    """A heap holding a million more lists, as a kernel that has kept much."""
-    return [[i] for i in range(1_000_000)]
+def heap_collected_in_more_than(seconds: float) -> list:
+    """Lists kept on the heap (as by a kernel that has kept much) until one full collection of it takes more
+    than ``seconds`` of CPU here: a million take about 0.1 s on these machines."""
+    kept: list = []
+    while len(kept) < 16_000_000:
+        kept.extend([i] for i in range(max(500_000, len(kept))))
+        if collected_seconds() > seconds:
+            return kept
+    raise AssertionError(f"no heap of 16 million lists took {seconds} s to collect: the test shows nothing here")
 
 
 def test_a_full_collection_of_the_heap_uses_none_of_the_budget():
     """Python collects its oldest objects in whichever thread's allocation set it off: in a kernel that has
     kept many objects that takes longer than a plan, and it is not the plan's work."""
-    kept = kept_objects()
+    kept = heap_collected_in_more_than(0.04)
     budget = Budget(0.02)
-    took = collected_seconds()
-    assert took > 0.02, f"one collection took {took:.3f} s: the heap is too small to show anything"
+    assert collected_seconds() > 0.02
     assert not any(budget.spent() for _ in range(2 * CLOCK_STRIDE)) and budget.used() < 0.02
     busy(0.03)  # the thread's own work still counts
     assert any(budget.spent() for _ in range(CLOCK_STRIDE)) and budget.reason == "time"
@@ -74,8 +79,7 @@ def test_a_plan_during_which_the_heap_is_collected_keeps_its_whole_budget():
 
     scene = cylplan.Scene.example("paper-six-obstacles")
     params = cylplan.PlannerParams(time_budget=0.05)
-    kept = kept_objects()
-    assert collected_seconds() > 0.05, "one collection is too quick here to show anything"
+    kept = heap_collected_in_more_than(0.1)
 
     class CollectsOnce:
         """The plan's cancel flag, asked between steps: the first time, the heap is collected."""

@@ -390,8 +390,7 @@ class SceneEditor(widgets.VBox):
         with self._lock:
             self._pending = self._inputs()
             if self._busy:
-                self._cancel.set()  # the replan running, if any, is stale
-                self._wake.notify()
+                self._cancel.set()  # the replan running, if any, is stale; the worker plans _pending next
                 return
             self._busy = True
             self._idle.clear()
